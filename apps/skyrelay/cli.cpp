@@ -1,0 +1,115 @@
+#include "cli.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+namespace skyrelay::cli {
+
+namespace {
+std::vector<std::pair<int, CommandAdder>>& registry() {
+  static std::vector<std::pair<int, CommandAdder>> r;
+  return r;
+}
+}  // namespace
+
+CommandRegistrar::CommandRegistrar(int order, CommandAdder adder) {
+  registry().emplace_back(order, std::move(adder));
+}
+
+void add_registered_commands(CLI::App& root) {
+  auto& r = registry();
+  std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [order, add] : r) add(root);
+}
+
+TerminalProgress::TerminalProgress() : tty_(::isatty(STDERR_FILENO) != 0) {}
+
+void TerminalProgress::begin(std::string_view stage, std::size_t total) {
+  std::lock_guard lock(mutex_);
+  stage_ = stage;
+  total_ = total;
+  done_ = 0;
+  last_decile_ = -1;
+  active_ = true;
+  start_ = last_draw_ = std::chrono::steady_clock::now();
+  if (!tty_) spdlog::info("{}: {} units", stage_, total_);
+}
+
+void TerminalProgress::advance(std::size_t units) {
+  done_ += units;
+  const auto now = std::chrono::steady_clock::now();
+  std::unique_lock lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || !active_) return;
+  if (tty_ && now - last_draw_ < std::chrono::milliseconds(100)) return;
+  last_draw_ = now;
+  draw(false);
+}
+
+void TerminalProgress::end() {
+  std::lock_guard lock(mutex_);
+  if (!active_) return;
+  done_ = total_;
+  draw(true);
+  active_ = false;
+}
+
+void TerminalProgress::draw(bool final) {
+  const std::size_t done = std::min<std::size_t>(done_.load(), total_);
+  const double frac = total_ ? static_cast<double>(done) / total_ : 1.0;
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  if (tty_) {
+    constexpr int kWidth = 30;
+    const int fill = static_cast<int>(frac * kWidth);
+    std::string bar(fill, '#');
+    bar.resize(kWidth, '.');
+    const double eta_s = frac > 0 ? elapsed_s * (1 - frac) / frac : 0.0;
+    std::fprintf(stderr, "\r%-28.28s [%s] %5.1f%% %zu/%zu  %.1fs elapsed, %.1fs left   ",
+                 stage_.c_str(), bar.c_str(), 100 * frac, done, total_, elapsed_s, eta_s);
+    if (final) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  } else {
+    const int decile = static_cast<int>(frac * 10);
+    if (decile != last_decile_ || final) {
+      last_decile_ = decile;
+      if (final)
+        spdlog::info("{}: done in {:.2f} s", stage_, elapsed_s);
+      else if (decile > 0)
+        spdlog::info("{}: {}%", stage_, decile * 10);
+    }
+  }
+}
+
+void require_finite(double v, const std::string& what) {
+  if (!std::isfinite(v)) {
+    std::ostringstream os;
+    os << what << ": expected a finite number, got " << v;
+    throw InputError(os.str());
+  }
+}
+
+std::pair<double, double> parse_pair(const std::string& text, const std::string& what) {
+  const auto comma = text.find(',');
+  if (comma == std::string::npos) throw InputError(what + ": expected 'A,B', got '" + text + "'");
+  double a = 0, b = 0;
+  try {
+    std::size_t n1 = 0, n2 = 0;
+    const std::string sa = text.substr(0, comma), sb = text.substr(comma + 1);
+    a = std::stod(sa, &n1);
+    b = std::stod(sb, &n2);
+    if (n1 != sa.size() || n2 != sb.size()) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    throw InputError(what + ": expected two numbers 'A,B', got '" + text + "'");
+  }
+  require_finite(a, what);
+  require_finite(b, what);
+  return {a, b};
+}
+
+}  // namespace skyrelay::cli

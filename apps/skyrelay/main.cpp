@@ -1,0 +1,68 @@
+// skyrelay: terrain-aware UAV relaying. One binary, subcommands per stage.
+// Exit codes: 0 ok, 1 usage, 2 bad input or data, 3 run failure (README.md, ERRORS.md).
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <exception>
+#include <memory>
+#include <string_view>
+
+#include "cli.h"
+#include "core/error.h"
+#include "core/version.h"
+#include "terrain/gdal_env.h"
+
+namespace skyrelay::cli {
+namespace {
+Progress* g_progress = nullptr;
+}
+Progress* progress() { return g_progress; }
+}  // namespace skyrelay::cli
+
+int main(int argc, char** argv) {
+  using namespace skyrelay;
+  auto logger = spdlog::stderr_color_mt("skyrelay");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
+
+  CLI::App app{"skyrelay: terrain-aware UAV relaying - coverage rasters over real terrain,\n"
+               "the CS-FUB feasibility bound, and offline RL datasets.\n"
+               "Exit codes: 0 ok, 1 usage, 2 bad input or data, 3 run failure."};
+  app.set_version_flag("--version", std::string("skyrelay ") + kVersion);
+  app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();
+  bool verbose = false, quiet = false, no_progress = false;
+  app.add_flag("-v,--verbose", verbose, "Log debug messages");
+  app.add_flag("-q,--quiet", quiet, "Log warnings and errors only; no progress bar");
+  app.add_flag("--no-progress", no_progress, "Do not draw progress bars");
+  // Logging and progress must be set before subcommand callbacks run, so the global
+  // flags are read from argv directly; CLI11 still validates and documents them.
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    verbose |= (a == "-v" || a == "--verbose");
+    quiet |= (a == "-q" || a == "--quiet");
+    no_progress |= (a == "--no-progress");
+  }
+  spdlog::set_level(verbose ? spdlog::level::debug : quiet ? spdlog::level::warn : spdlog::level::info);
+  static cli::TerminalProgress bar;
+  cli::g_progress = (quiet || no_progress) ? nullptr : &bar;
+
+  ensure_gdal_ready();
+
+  cli::add_registered_commands(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return static_cast<int>(ExitCode::kRunFailure);
+  }
+  return 0;
+}

@@ -1,0 +1,9 @@
+# Google Benchmark binaries: one per file bench_*.cpp. Speed is measured here, never in tests.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_features(${name} PRIVATE cxx_std_20)
+  target_link_libraries(${name} PRIVATE skyrelay::relay skyrelay::coverage skyrelay::raycast skyrelay::terrain
+                        benchmark::benchmark GDAL::GDAL TBB::tbb skyrelay::warnings skyrelay::optimize)
+endforeach()

@@ -1,0 +1,84 @@
+#include "core/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include "core/error.h"
+
+namespace skyrelay {
+namespace fs = std::filesystem;
+
+namespace {
+void fsync_path(const fs::path& p, int flags) {
+  const int fd = ::open(p.c_str(), flags);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+}  // namespace
+
+AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) {
+  if (final_.empty()) throw InputError("output path is empty");
+  fs::path dir = final_.parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw InputError(final_.string() + ": output directory '" + dir.string() + "' does not exist");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw InputError(final_.string() + ": output directory '" + dir.string() + "' is not writable");
+  if (fs::is_directory(final_, ec))
+    throw InputError(final_.string() + ": output path is a directory");
+  temp_ = final_;
+  temp_ += ".tmp-" + std::to_string(::getpid());
+  fs::remove(temp_, ec);
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove(temp_, ec);
+  }
+}
+
+void AtomicOutput::commit() {
+  std::error_code ec;
+  if (!fs::exists(temp_, ec)) throw RunError(final_.string() + ": nothing was written to " + temp_.string());
+  fsync_path(temp_, O_RDONLY);
+  fs::rename(temp_, final_, ec);
+  if (ec) {
+    fs::remove(temp_, ec);
+    throw RunError(final_.string() + ": cannot rename temporary output: " + ec.message());
+  }
+  committed_ = true;
+  fs::path dir = final_.parent_path();
+  fsync_path(dir.empty() ? fs::path(".") : dir, O_RDONLY | O_DIRECTORY);
+}
+
+void write_file_atomic(const fs::path& path, const void* data, std::size_t bytes) {
+  AtomicOutput out(path);
+  const int fd = ::open(out.temp_path().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw RunError(path.string() + ": cannot create temporary file: " + std::strerror(errno));
+  const auto* p = static_cast<const char*>(data);
+  std::size_t left = bytes;
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw RunError(path.string() + ": write failed: " + why);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0)
+    throw RunError(path.string() + ": write failed: " + std::strerror(errno));
+  out.commit();
+}
+
+}  // namespace skyrelay

@@ -1,0 +1,42 @@
+#pragma once
+// Crash-safe output: write to a temporary file beside the target, then rename.
+// A partial output never appears at the final path.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+
+namespace skyrelay {
+
+/// RAII owner of a temporary output file. Write to temp_path(); commit() fsyncs it and
+/// renames it onto final_path() atomically. If commit() is never called (an exception,
+/// a crash), the destructor removes the temporary file and the final path is untouched.
+///
+/// The temporary name is "<final>.tmp-<pid>" in the same directory, so the rename never
+/// crosses file systems. The constructor checks that the directory exists and is
+/// writable, and throws InputError naming it otherwise.
+class AtomicOutput {
+ public:
+  explicit AtomicOutput(std::filesystem::path final_path);
+  ~AtomicOutput();
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+
+  [[nodiscard]] const std::filesystem::path& temp_path() const { return temp_; }
+  [[nodiscard]] const std::filesystem::path& final_path() const { return final_; }
+  /// fsync the temporary file, rename it onto the final path, fsync the directory.
+  /// Throws RunError on failure (the temporary file is then removed).
+  void commit();
+
+ private:
+  std::filesystem::path final_;
+  std::filesystem::path temp_;
+  bool committed_ = false;
+};
+
+/// Write a whole byte string to `path` atomically (temp file + rename).
+void write_file_atomic(const std::filesystem::path& path, const void* data, std::size_t bytes);
+inline void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
+  write_file_atomic(path, text.data(), text.size());
+}
+
+}  // namespace skyrelay

@@ -1,0 +1,81 @@
+#pragma once
+// Line-of-sight queries over the terrain heightfield, with Earth curvature.
+// This is the only skyrelay header family backed by Embree; Embree types never
+// appear in it (pimpl), so no other module includes Embree.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "core/geometry.h"
+#include "core/units.h"
+#include "terrain/terrain_stack.h"
+
+namespace skyrelay {
+
+/// Options of the LOS scene. Defaults are the project's defaults (DESIGN §2).
+struct LosOptions {
+  /// Effective Earth-radius factor k. 4/3 is the standard atmosphere;
+  /// +infinity means a flat Earth (no curvature).
+  double k_factor = kStandardK;
+  /// Earth radius R, m. The curvature drop at distance r from the frame centre is r^2/(2kR).
+  double earth_radius_m = kEarthRadius_m;
+  /// Each segment is shrunk by this much at both ends before testing, m, so that a
+  /// terminal standing on the surface does not hit its own ground triangle.
+  double end_epsilon_m = 0.01;
+  /// Worker threads for batched queries; 0 = TBB's default (all cores).
+  int threads = 0;
+};
+
+/// One LOS query between two terminals, in the terrain CRS, z in m AMSL (no curvature:
+/// the scene applies it).
+struct Segment {
+  Point3 a;
+  Point3 b;
+};
+
+/// Embree scene of the terrain: vertices at cell centres, two triangles per quad, built
+/// with RTC_SCENE_FLAG_ROBUST, in a local tangent frame centred on the grid centre.
+/// Every vertex and every terminal is lowered by r^2/(2kR), r = distance to the frame
+/// centre, which gives the exact standard bulge s(1-s)d^2/(2kR) for every chord.
+/// Thread-safe for concurrent queries once constructed.
+class LosScene {
+ public:
+  explicit LosScene(const TerrainStack& terrain, const LosOptions& options = {});
+  ~LosScene();
+  LosScene(const LosScene&) = delete;
+  LosScene& operator=(const LosScene&) = delete;
+  LosScene(LosScene&&) noexcept;
+  LosScene& operator=(LosScene&&) noexcept;
+
+  /// True if the segment a-b (shrunk by end_epsilon_m at each end) misses the terrain.
+  [[nodiscard]] bool visible(const Point3& a, const Point3& b) const;
+
+  /// Batched LOS: out[i] = 1 if segs[i] is clear, else 0. Parallel (TBB), using
+  /// rtcOccluded1M over blocks of segments; callers get best speed when consecutive
+  /// segments are spatially coherent. out.size() must equal segs.size().
+  void visible_batch(std::span<const Segment> segs, std::span<std::uint8_t> out) const;
+
+  /// LOS raster: from `tx` to a receiver `rx_agl_m` above the surface at the centre of
+  /// every cell of the terrain grid within horizontal `radius_m` of tx.
+  /// out[grid.index(c, r)] = 1 visible, 0 blocked, 255 outside the radius.
+  /// Receivers are traversed in 4x4 tiles for coherence. out.size() == grid.size().
+  void visible_raster(const Point3& tx, double rx_agl_m, double radius_m,
+                      std::span<std::uint8_t> out) const;
+
+  /// Height (m) of a point after the curvature drop, in the scene's local frame
+  /// (z_local = z_m - r^2/(2kR)). Exposed for tests and reference implementations.
+  [[nodiscard]] double curved_z_m(const Point3& p) const;
+
+  [[nodiscard]] const LosOptions& options() const;
+  [[nodiscard]] const TerrainStack& terrain() const;
+  /// Wall time spent building the BVH, s.
+  [[nodiscard]] double build_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace skyrelay

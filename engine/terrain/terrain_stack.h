@@ -1,0 +1,61 @@
+#pragma once
+// The terrain stack: elevation, land-cover class and DEM source on one north-up grid
+// in a projected CRS (EPSG:2157 by default), as built by `skyrelay terrain prepare`.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+
+namespace skyrelay {
+
+/// Land-cover classes used by the propagation model (codes stored in band 2).
+enum class LandClass : std::uint8_t {
+  kWater = 0,
+  kOpen = 1,
+  kSparseVegetation = 2,
+  kDenseVegetation = 3,
+  kBuiltUp = 4,
+};
+inline constexpr int kLandClassCount = 5;
+/// Lower-case name of a class ("water", "open", "sparse_vegetation", ...).
+const char* land_class_name(LandClass c);
+
+/// Elevation, land cover and DEM source index on one grid. Arrays are row-major,
+/// row 0 at the north edge, `grid.size()` entries each.
+struct TerrainStack {
+  GridSpec grid;
+  std::string crs_wkt;                 ///< WKT of the grid's CRS
+  int epsg = 2157;                     ///< EPSG code of the CRS (0 if none)
+  std::vector<float> elevation_m;      ///< metres AMSL; ocean clamped to 0
+  std::vector<std::uint8_t> landcover; ///< LandClass codes
+  std::vector<std::uint8_t> source;    ///< index into source_names of the DEM used per cell
+  std::vector<std::string> source_names; ///< DEM source file names (or "synthetic")
+  std::map<std::string, std::string> metadata; ///< provenance (written as GeoTIFF metadata)
+
+  [[nodiscard]] float elevation_at(int col, int row) const { return elevation_m[grid.index(col, row)]; }
+  [[nodiscard]] LandClass landclass_at(int col, int row) const {
+    return static_cast<LandClass>(landcover[grid.index(col, row)]);
+  }
+  /// Height (m AMSL, no curvature) of the triangulated terrain surface at a point of the
+  /// grid's CRS: vertices at cell centres, each quad of four centres split into two
+  /// triangles along its NW-SE diagonal (the same surface the LOS mesh uses). Points
+  /// outside the centre hull are clamped to the nearest edge. Use it to place terminals.
+  [[nodiscard]] double surface_elevation_m(double e_m, double n_m) const;
+  /// Stable hash of grid + arrays, used as a cache key by later stages.
+  [[nodiscard]] std::string content_hash() const;
+};
+
+/// Reads a terrain stack GeoTIFF written by write_terrain_stack(). Throws InputError
+/// (naming the file) if it is missing, not a GeoTIFF, not georeferenced, has fewer than
+/// three bands, or holds nodata/NaN elevations.
+TerrainStack load_terrain_stack(const std::filesystem::path& path);
+
+/// Writes the stack as a 3-band float32 GeoTIFF (elevation_m, landcover_class,
+/// dem_source), tiled and DEFLATE-compressed, with band descriptions and metadata.
+/// Written atomically (temp file + rename).
+void write_terrain_stack(const TerrainStack& stack, const std::filesystem::path& path);
+
+}  // namespace skyrelay

@@ -1,0 +1,2 @@
+# learning: dataset, encoders, CQL, evaluation (libtorch). Not built yet: the engine
+# (terrain, propagation, coverage, relay) comes first. See learning/README.md.

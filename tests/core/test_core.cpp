@@ -1,0 +1,83 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/grid.h"
+#include "core/hash.h"
+#include "core/units.h"
+#include "support/test_support.h"
+
+namespace skyrelay {
+namespace {
+
+TEST(GridSpec, CellFromItmRoundTripsCentres) {
+  GridSpec g{.west_m = 1000, .north_m = 5000, .cell_m = 400, .cols = 3, .rows = 2};
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) {
+      const Point2 p = g.itm_from_cell(c, r);
+      auto cell = g.cell_from_itm(p.e_m, p.n_m);
+      ASSERT_TRUE(cell.has_value());
+      EXPECT_EQ(*cell, (CellIndex{c, r}));
+    }
+}
+
+TEST(GridSpec, EdgesAndOutside) {
+  GridSpec g{.west_m = 0, .north_m = 800, .cell_m = 400, .cols = 2, .rows = 2};
+  EXPECT_EQ(*g.cell_from_itm(0.0, 800.0), (CellIndex{0, 0}));   // top-left corner belongs to (0,0)
+  EXPECT_EQ(*g.cell_from_itm(400.0, 400.0), (CellIndex{1, 1}));
+  EXPECT_FALSE(g.cell_from_itm(800.0, 400.0));  // right edge is outside
+  EXPECT_FALSE(g.cell_from_itm(-0.001, 400.0));
+  EXPECT_FALSE(g.cell_from_itm(100.0, 0.0));     // bottom edge is outside
+  EXPECT_FALSE(g.cell_from_itm(std::nan(""), 100.0));
+  EXPECT_DOUBLE_EQ(g.east_m(), 800.0);
+  EXPECT_DOUBLE_EQ(g.south_m(), 0.0);
+}
+
+TEST(Units, CurvatureDrop) {
+  EXPECT_DOUBLE_EQ(curvature_drop_m(0.0, kStandardK), 0.0);
+  EXPECT_DOUBLE_EQ(curvature_drop_m(10'000.0, std::numeric_limits<double>::infinity()), 0.0);
+  // 10 km with k = 4/3: 1e8 / (2 * 4/3 * R) = 5.886 m
+  EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 1e8 / (2 * kStandardK * kEarthRadius_m), 1e-12);
+  EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 5.886, 0.001);
+}
+
+TEST(Hash, KnownSha256) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  Sha256 h;
+  h.update("a").update("bc");
+  EXPECT_EQ(h.hex(), sha256_hex("abc"));
+}
+
+TEST(Hash, MissingFileIsInputError) {
+  EXPECT_THROW(sha256_file_hex("/nonexistent/skyrelay/file"), InputError);
+}
+
+TEST(AtomicOutput, CommitRenamesAndAbandonLeavesNothing) {
+  test::TempDir dir;
+  const auto target = dir / "out.bin";
+  {
+    AtomicOutput out(target);
+    std::ofstream(out.temp_path()) << "partial";
+    // no commit: simulated failure
+  }
+  EXPECT_FALSE(std::filesystem::exists(target));
+  EXPECT_TRUE(test::list_dir(dir.path()).empty());
+  write_file_atomic(target, std::string("hello"));
+  std::ifstream in(target);
+  std::string s;
+  in >> s;
+  EXPECT_EQ(s, "hello");
+  EXPECT_EQ(test::list_dir(dir.path()).size(), 1u);
+}
+
+TEST(AtomicOutput, MissingDirectoryIsInputError) {
+  EXPECT_THROW(AtomicOutput("/nonexistent/skyrelay/out.tif"), InputError);
+}
+
+}  // namespace
+}  // namespace skyrelay

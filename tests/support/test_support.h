@@ -1,0 +1,44 @@
+#pragma once
+// Helpers shared by skyrelay's test suites.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace skyrelay::test {
+
+/// A fresh temporary directory, removed (recursively) when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Result of running the skyrelay binary.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs `build/skyrelay <args>` (args are passed through /bin/sh, quote as needed),
+/// capturing its output.
+CommandResult run_skyrelay(const std::string& args);
+
+/// Path of the real Ireland data folder if it is reachable by the documented search
+/// path ($SKYRELAY_DATA, <repo>/assets/data, <repo>/../shared/assets/ireland), else nullopt.
+std::optional<std::filesystem::path> ireland_data_dir();
+
+/// Source tree root (for assets/).
+std::filesystem::path source_dir();
+
+/// Files in a directory (names only), to assert that no partial output was left.
+std::vector<std::string> list_dir(const std::filesystem::path& dir);
+
+}  // namespace skyrelay::test
