@@ -1,0 +1,74 @@
+#pragma once
+// Link evaluation over terrain: line of sight (Embree, via LosScene), a terrain profile
+// for diffraction, and the link budget of engine/propagation. This is the one place
+// where geometry and radio maths meet; relay and coverage rasters both call it.
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "core/geometry.h"
+#include "raycast/los_scene.h"
+#include "terrain/terrain_stack.h"
+
+namespace skyrelay {
+
+/// How the loss beyond free space is modelled on an obstructed (NLOS) path.
+enum class ObstructionModel {
+  kKnifeEdge,  ///< ITU-R P.526 single knife-edge J(nu) at the dominant profile edge (default)
+  kDeygout,    ///< ITU-R P.526 Deygout construction, up to 3 edges
+  kConstant,   ///< a constant excess loss (LinkModel::constant_nlos_db)
+  kRmaAv,      ///< 3GPP TR 36.777 RMa-AV path loss, LoS/NLoS decided by terrain (not probability)
+};
+/// Parses "knife-edge" | "deygout" | "constant" | "rma-av"; throws InputError otherwise.
+ObstructionModel parse_obstruction_model(const std::string& name);
+const char* obstruction_model_name(ObstructionModel m);
+
+/// Radio parameters of one link. Defaults are the access link of DESIGN §2.
+struct LinkBudget {
+  double tx_power_dbm = 23.0;  ///< transmit power, dBm
+  double tx_gain_dbi = 0.0;    ///< transmit antenna gain, dBi
+  double rx_gain_dbi = 0.0;    ///< receive antenna gain, dBi
+  double freq_ghz = 2.0;       ///< carrier frequency, GHz
+};
+
+/// Propagation model options shared by every link.
+struct LinkModel {
+  ObstructionModel model = ObstructionModel::kKnifeEdge;
+  double constant_nlos_db = 20.0;     ///< excess loss of kConstant, dB
+  double profile_step_cells = 0.5;    ///< terrain profile spacing, in cells (<= 0.5)
+  /// Apply the land-cover loss of the ground terminal's cell (access links: yes;
+  /// backhaul at the UAV: no).
+  bool landcover_at_ground = true;
+};
+
+/// Result of one link evaluation. RSSI = P_tx + G_tx + G_rx - path_loss - obstruction - landcover.
+struct LinkResult {
+  double rssi_dbm = 0.0;
+  double path_loss_db = 0.0;     ///< FSPL (or RMa-AV LoS/NLoS path loss)
+  double obstruction_db = 0.0;   ///< diffraction / constant excess; 0 in LOS
+  double landcover_db = 0.0;     ///< loss of the ground terminal's land-cover class
+  bool los = false;
+};
+
+/// Evaluates links over one terrain. Thread-safe; holds references to the scene.
+class LinkEvaluator {
+ public:
+  LinkEvaluator(const LosScene& scene, LinkModel model);
+
+  /// Link from `tx` to `rx` (terrain CRS, z in m AMSL). `ground` is the terminal whose
+  /// land-cover cell loss applies (when model.landcover_at_ground), normally rx.
+  [[nodiscard]] LinkResult evaluate(const Point3& tx, const Point3& rx, const LinkBudget& budget) const;
+
+  /// Same, when LOS is already known (from a batched query).
+  [[nodiscard]] LinkResult evaluate_known_los(const Point3& tx, const Point3& rx, bool los,
+                                              const LinkBudget& budget) const;
+
+  [[nodiscard]] const LosScene& scene() const { return scene_; }
+  [[nodiscard]] const LinkModel& model() const { return model_; }
+
+ private:
+  const LosScene& scene_;
+  LinkModel model_;
+};
+
+}  // namespace skyrelay
