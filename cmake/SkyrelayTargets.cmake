@@ -10,6 +10,10 @@ add_library(skyrelay_optimize INTERFACE)
 add_library(skyrelay::optimize ALIAS skyrelay_optimize)
 target_compile_options(skyrelay_optimize INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
 
+if(SKYRELAY_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(SKYRELAY_SANITIZE)
   add_compile_options(-fsanitize=${SKYRELAY_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${SKYRELAY_SANITIZE})
@@ -49,5 +53,5 @@ function(skyrelay_add_test_suite name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} skyrelay_test_support GTest::gtest GTest::gmock GTest::gtest_main
                         skyrelay::warnings skyrelay::optimize)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "SKYRELAY_SOURCE_DIR=${PROJECT_SOURCE_DIR};SKYRELAY_BINARY=$<TARGET_FILE:skyrelay>")
+                       PROPERTIES LABELS ${name})
 endfunction()
