@@ -1,6 +1,7 @@
 #include "core/atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -14,6 +15,24 @@ namespace skyrelay {
 namespace fs = std::filesystem;
 
 namespace {
+// Removes "<final>.tmp-<pid>" files left by processes that no longer exist (a run killed
+// by SIGKILL or a power cut cannot clean up after itself).
+void remove_stale_temps(const fs::path& final_path) {
+  std::error_code ec;
+  fs::path dir = final_path.parent_path();
+  if (dir.empty()) dir = ".";
+  const std::string prefix = final_path.filename().string() + ".tmp-";
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string pid_text = name.substr(prefix.size());
+    if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(pid_text);
+    if (pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) fs::remove(entry.path(), ec);
+  }
+}
+
 void fsync_path(const fs::path& p, int flags) {
   const int fd = ::open(p.c_str(), flags);
   if (fd < 0) return;
@@ -33,6 +52,7 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
     throw InputError(final_.string() + ": output directory '" + dir.string() + "' is not writable");
   if (fs::is_directory(final_, ec))
     throw InputError(final_.string() + ": output path is a directory");
+  remove_stale_temps(final_);
   temp_ = final_;
   temp_ += ".tmp-" + std::to_string(::getpid());
   fs::remove(temp_, ec);

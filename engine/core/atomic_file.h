@@ -13,7 +13,8 @@ namespace skyrelay {
 ///
 /// The temporary name is "<final>.tmp-<pid>" in the same directory, so the rename never
 /// crosses file systems. The constructor checks that the directory exists and is
-/// writable, and throws InputError naming it otherwise.
+/// writable, and throws InputError naming it otherwise. It also removes temporary files
+/// of the same target left by processes that no longer exist (killed runs).
 class AtomicOutput {
  public:
   explicit AtomicOutput(std::filesystem::path final_path);

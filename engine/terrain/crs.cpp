@@ -1,0 +1,81 @@
+#include "terrain/crs.h"
+
+#include <ogr_spatialref.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "terrain/gdal_env.h"
+#include "terrain/gdal_raii.h"
+
+namespace skyrelay {
+
+struct Wgs84Transform::Impl {
+  OGRSpatialReference wgs84, target;
+  std::unique_ptr<OGRCoordinateTransformation> fwd, inv;
+
+  void init(const std::string& what) {
+    wgs84.importFromEPSG(4326);
+    wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    fwd.reset(OGRCreateCoordinateTransformation(&wgs84, &target));
+    inv.reset(OGRCreateCoordinateTransformation(&target, &wgs84));
+    if (!fwd || !inv)
+      throw InputError("cannot transform WGS 84 to " + what + " (" + gdal::last_error_line() + ")");
+  }
+};
+
+Wgs84Transform::Wgs84Transform(int epsg) : impl_(std::make_unique<Impl>()) {
+  ensure_gdal_ready();
+  if (impl_->target.importFromEPSG(epsg) != OGRERR_NONE)
+    throw InputError("unknown CRS EPSG:" + std::to_string(epsg));
+  impl_->init("EPSG:" + std::to_string(epsg));
+}
+
+Wgs84Transform::Wgs84Transform(const std::string& crs_definition) : impl_(std::make_unique<Impl>()) {
+  ensure_gdal_ready();
+  if (crs_definition.empty() || impl_->target.SetFromUserInput(crs_definition.c_str()) != OGRERR_NONE)
+    throw InputError("cannot parse CRS definition '" + crs_definition.substr(0, 60) + "'");
+  impl_->init("the terrain CRS");
+}
+
+Wgs84Transform::~Wgs84Transform() = default;
+
+Point2 Wgs84Transform::forward(double lon_deg, double lat_deg) const {
+  if (!std::isfinite(lon_deg) || !std::isfinite(lat_deg) || std::abs(lat_deg) > 90.0) {
+    std::ostringstream os;
+    os << "WGS 84 point (" << lon_deg << ", " << lat_deg << "): expected finite lon and lat in [-90, 90]";
+    throw InputError(os.str());
+  }
+  double x = lon_deg, y = lat_deg;
+  if (!impl_->fwd->Transform(1, &x, &y) || !std::isfinite(x) || !std::isfinite(y)) {
+    std::ostringstream os;
+    os << "WGS 84 point (" << lon_deg << ", " << lat_deg << ") cannot be transformed to the terrain CRS";
+    throw InputError(os.str());
+  }
+  return {x, y};
+}
+
+Point2 Wgs84Transform::inverse(double e_m, double n_m) const {
+  double x = e_m, y = n_m;
+  if (!std::isfinite(x) || !std::isfinite(y) || !impl_->inv->Transform(1, &x, &y)) {
+    std::ostringstream os;
+    os << "point (" << e_m << ", " << n_m << ") cannot be transformed to WGS 84";
+    throw InputError(os.str());
+  }
+  return {x, y};
+}
+
+Point2 itm_from_wgs84(double lon_deg, double lat_deg) {
+  thread_local Wgs84Transform t(2157);
+  return t.forward(lon_deg, lat_deg);
+}
+
+Point2 stack_from_wgs84(const TerrainStack& stack, double lon_deg, double lat_deg) {
+  if (!stack.crs_wkt.empty()) return Wgs84Transform(stack.crs_wkt).forward(lon_deg, lat_deg);
+  if (stack.epsg > 0) return Wgs84Transform(stack.epsg).forward(lon_deg, lat_deg);
+  throw InputError("terrain stack has no CRS: cannot place a WGS 84 point on it");
+}
+
+}  // namespace skyrelay

@@ -1,0 +1,262 @@
+// Terrain stack I/O, the triangulated surface, hashing, class names and tables,
+// hillshade, CRS transforms and the data-folder search.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "raster_fixtures.h"
+#include "terrain/class_table.h"
+#include "terrain/crs.h"
+#include "terrain/hillshade.h"
+#include "terrain/prepare.h"
+#include "terrain/render.h"
+#include "terrain/synthetic.h"
+
+namespace skyrelay {
+namespace {
+namespace fs = std::filesystem;
+using test::RasterSpec;
+
+TerrainStack grid_stack(int cols, int rows, const std::function<float(int, int)>& z) {
+  TerrainStack s;
+  s.grid = GridSpec{1000, 2000, 100, cols, rows};
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) s.elevation_m.push_back(z(c, r));
+  s.landcover.assign(s.grid.size(), 1);
+  s.source.assign(s.grid.size(), 0);
+  s.source_names = {"test"};
+  return s;
+}
+
+void expect_one_line_naming(const InputError& e, const fs::path& file) {
+  const std::string m = e.what();
+  EXPECT_NE(m.find(file.string()), std::string::npos) << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+}
+
+template <class F>
+void expect_input_error_naming(F&& f, const fs::path& file) {
+  try {
+    f();
+    ADD_FAILURE() << "expected InputError for " << file;
+  } catch (const InputError& e) {
+    expect_one_line_naming(e, file);
+  }
+}
+
+TEST(TerrainStackSurface, VerticesAreCellCentresAndQuadsSplitAlongNwSe) {
+  // 2 x 2 cells: NW=10, NE=20, SW=30, SE=60.
+  const TerrainStack s = grid_stack(2, 2, [](int c, int r) { return static_cast<float>((r ? 30 : 10) * (c ? 2 : 1)); });
+  const Point2 nw = s.grid.itm_from_cell(0, 0), se = s.grid.itm_from_cell(1, 1);
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(nw.e_m, nw.n_m), 10);
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(se.e_m, se.n_m), 60);
+  const double me = 0.5 * (nw.e_m + se.e_m), mn = 0.5 * (nw.n_m + se.n_m);
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(me, mn), 35) << "centre lies on the NW-SE diagonal";
+  // A point in the NE triangle (fu=0.75, fv=0.25): NW + fu (NE-NW) + fv (SE-NE) = 10+7.5+10.
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(nw.e_m + 75, nw.n_m - 25), 27.5);
+  // SW triangle (fu=0.25, fv=0.75): NW + fv (SW-NW) + fu (SE-SW) = 10+15+7.5.
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(nw.e_m + 25, nw.n_m - 75), 32.5);
+  // Outside the centre hull: clamped to the nearest edge.
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(nw.e_m - 500, nw.n_m + 500), 10);
+  EXPECT_DOUBLE_EQ(s.surface_elevation_m(se.e_m + 30, se.n_m - 30), 60);
+}
+
+TEST(TerrainStackSurface, ReproducesAPlaneEverywhere) {
+  const TerrainStack s = grid_stack(5, 4, [](int c, int r) { return static_cast<float>(3 * c - 2 * r + 7); });
+  for (double u = 0.5; u <= 4.5; u += 0.37)
+    for (double v = 0.5; v <= 3.5; v += 0.29) {
+      const double e = s.grid.west_m + u * 100, n = s.grid.north_m - v * 100;
+      EXPECT_NEAR(s.surface_elevation_m(e, n), 3 * (u - 0.5) - 2 * (v - 0.5) + 7, 1e-9);
+    }
+}
+
+TEST(TerrainStackHash, ChangesWithAnyCellAndSurvivesARoundTrip) {
+  test::TempDir dir;
+  TerrainStack s = make_synthetic_terrain({.cols = 40, .rows = 30, .seed = 3});
+  const std::string h = s.content_hash();
+  write_terrain_stack(s, dir / "s.tif");
+  const TerrainStack t = load_terrain_stack(dir / "s.tif");
+  EXPECT_EQ(t.content_hash(), h);
+  EXPECT_EQ(t.grid, s.grid);
+  EXPECT_EQ(t.epsg, 2157);
+  EXPECT_EQ(t.source_names, s.source_names);
+  EXPECT_EQ(t.metadata.at("SKYRELAY_SYNTHETIC"), s.metadata.at("SKYRELAY_SYNTHETIC"));
+  EXPECT_EQ(t.landcover, s.landcover);
+  s.elevation_m[17] += 0.5f;
+  EXPECT_NE(s.content_hash(), h);
+  EXPECT_EQ(test::list_dir(dir.path()).size(), 1u) << "no temporary file left";
+}
+
+TEST(TerrainStackLoad, RejectsBadFilesWithOneLineNamingTheFile) {
+  test::TempDir dir;
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "missing.tif"); }, dir / "missing.tif");
+  test::write_file_text(dir / "text.tif", "this is not a tiff\n");
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "text.tif"); }, dir / "text.tif");
+  test::write_file_text(dir / "corrupt.tif", std::string("II*\0\x08\0\0\0", 8) + std::string(64, '\x7f'));
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "corrupt.tif"); }, dir / "corrupt.tif");
+
+  RasterSpec three;
+  three.bands = 3;
+  three.georef = false;
+  test::write_raster(dir / "nogeo.tif", three, [](int, int) { return 1.0; });
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "nogeo.tif"); }, dir / "nogeo.tif");
+
+  RasterSpec two;
+  two.bands = 2;
+  test::write_raster(dir / "two.tif", two, [](int, int) { return 1.0; });
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "two.tif"); }, dir / "two.tif");
+
+  RasterSpec nan3;
+  nan3.bands = 3;
+  test::write_raster(dir / "nan.tif", nan3, [](int c, int) { return c == 3 ? std::nan("") : 1.0; });
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "nan.tif"); }, dir / "nan.tif");
+
+  RasterSpec nodata3 = nan3;
+  nodata3.nodata = -9999;
+  test::write_raster(dir / "nodata.tif", nodata3, [](int c, int) { return c == 3 ? -9999.0 : 1.0; });
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "nodata.tif"); }, dir / "nodata.tif");
+
+  // A truncated stack: valid header, missing tiles.
+  write_terrain_stack(make_synthetic_terrain({.cols = 300, .rows = 300, .seed = 5}), dir / "full.tif");
+  {
+    std::ifstream in(dir / "full.tif", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    test::write_file_text(dir / "truncated.tif", bytes.substr(0, bytes.size() / 2));
+  }
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "truncated.tif"); }, dir / "truncated.tif");
+
+  // A raster GDAL reads, but not a GeoTIFF.
+  {
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("ENVI");
+    GDALDataset* ds = drv->Create((dir / "envi.img").c_str(), 4, 4, 3, GDT_Float32, nullptr);
+    double gt[6] = {0, 1, 0, 4, 0, -1};
+    ds->SetGeoTransform(gt);
+    OGRSpatialReference srs;
+    srs.importFromEPSG(2157);
+    ds->SetSpatialRef(&srs);
+    GDALClose(ds);
+  }
+  expect_input_error_naming([&] { (void)load_terrain_stack(dir / "envi.img"); }, dir / "envi.img");
+}
+
+TEST(TerrainLandClass, NamesAndTheShippedClcTable) {
+  EXPECT_STREQ(land_class_name(LandClass::kWater), "water");
+  EXPECT_STREQ(land_class_name(LandClass::kBuiltUp), "built_up");
+  for (int c = 0; c < kLandClassCount; ++c)
+    EXPECT_EQ(parse_land_class(land_class_name(static_cast<LandClass>(c))), static_cast<LandClass>(c));
+  EXPECT_THROW(parse_land_class("forest"), InputError);
+
+  const LandClassTable t = load_land_class_table(test::source_dir() / kDefaultClassTable);
+  const int all_clc[] = {111, 112, 121, 122, 123, 124, 131, 132, 133, 141, 142, 211, 212, 213, 221,
+                         222, 223, 231, 241, 242, 243, 244, 311, 312, 313, 321, 322, 323, 324, 331,
+                         332, 333, 334, 335, 411, 412, 421, 422, 423, 511, 512, 521, 522, 523};
+  for (int code : all_clc) EXPECT_TRUE(t.lookup(code).has_value()) << code;
+  for (int code : {511, 512, 521, 522, 523, 423}) EXPECT_EQ(t.lookup(code), LandClass::kWater) << code;
+  for (int code : {211, 231, 244, 321, 331, 335, 141, 142}) EXPECT_EQ(t.lookup(code), LandClass::kOpen) << code;
+  for (int code : {322, 324, 411, 412, 421}) EXPECT_EQ(t.lookup(code), LandClass::kSparseVegetation) << code;
+  for (int code : {311, 312, 313}) EXPECT_EQ(t.lookup(code), LandClass::kDenseVegetation) << code;
+  for (int code : {111, 112, 121, 124, 133}) EXPECT_EQ(t.lookup(code), LandClass::kBuiltUp) << code;
+  EXPECT_FALSE(t.lookup(777).has_value());
+}
+
+TEST(TerrainLandClass, TableErrorsNameFileAndLine) {
+  test::TempDir dir;
+  test::write_file_text(dir / "bad.csv", "code,class\n111,built_up\n112,jungle\n");
+  try {
+    (void)load_land_class_table(dir / "bad.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3"), std::string::npos) << e.what();
+  }
+  test::write_file_text(dir / "dup.csv", "code,class\n111,built_up\n111,open\n");
+  EXPECT_THROW(load_land_class_table(dir / "dup.csv"), InputError);
+  test::write_file_text(dir / "hdr.csv", "id,name\n111,built_up\n");
+  EXPECT_THROW(load_land_class_table(dir / "hdr.csv"), InputError);
+  EXPECT_THROW(load_land_class_table(dir / "none.csv"), InputError);
+}
+
+TEST(TerrainHillshade, FlatAndPlaneMatchTheLambertFormula) {
+  const TerrainStack flat = grid_stack(6, 5, [](int, int) { return 100.0f; });
+  for (std::uint8_t v : hillshade(flat)) EXPECT_EQ(v, 180);  // round(255 sin 45 deg)
+  for (std::uint8_t v : hillshade(flat, 0, 90)) EXPECT_EQ(v, 255);
+
+  // z rises 50 m per 100 m cell eastwards: p = 0.5, q = 0 (a west-facing slope).
+  const TerrainStack ramp = grid_stack(6, 5, [](int c, int) { return 50.0f * c; });
+  const double p = 0.5, az = 315 * kPi / 180, alt = 45 * kPi / 180;
+  const double lit = (std::sin(alt) - p * std::sin(az) * std::cos(alt)) / std::sqrt(1 + p * p);
+  const auto shade = hillshade(ramp);
+  for (int r = 0; r < 5; ++r)
+    for (int c = 1; c < 5; ++c) EXPECT_EQ(shade[ramp.grid.index(c, r)], std::lround(255 * lit)) << c << "," << r;
+  // Light from the east on the same slope: facing away, darker than flat.
+  const double dark = (std::sin(alt) - p * std::cos(alt)) / std::sqrt(1 + p * p);
+  EXPECT_EQ(hillshade(ramp, 90, 45)[ramp.grid.index(2, 2)], std::lround(255 * dark));
+  // z factor 2 doubles the slope.
+  const double p2 = 1.0, lit2 = (std::sin(alt) - p2 * std::sin(az) * std::cos(alt)) / std::sqrt(1 + p2 * p2);
+  EXPECT_EQ(hillshade(ramp, 315, 45, 2)[ramp.grid.index(2, 2)], std::lround(255 * lit2));
+  EXPECT_THROW(hillshade(ramp, std::nan(""), 45), InputError);
+}
+
+TEST(TerrainRender, OnePixelPerCellAndFlatWaterKeepsItsColour) {
+  TerrainStack s = grid_stack(7, 3, [](int c, int) { return 10.0f * c; });
+  s.landcover[s.grid.index(4, 1)] = static_cast<std::uint8_t>(LandClass::kWater);
+  const cv::Mat img = render_terrain_bgr(s);
+  EXPECT_EQ(img.cols, 7);
+  EXPECT_EQ(img.rows, 3);
+  EXPECT_EQ(img.type(), CV_8UC3);
+  EXPECT_EQ(img.at<cv::Vec3b>(1, 4), land_class_bgr(LandClass::kWater));
+  const cv::Mat fig = terrain_figure_bgr(make_synthetic_terrain({.cols = 64, .rows = 48}));
+  EXPECT_GE(fig.rows, 48 * 28);
+  EXPECT_GT(fig.cols, fig.rows);  // map plus legend panel
+}
+
+TEST(TerrainCrs, Wgs84ToItmMatchesPublishedControlPoint) {
+  // ITM false origin: lon -8, lat 53.5 maps to E 600000, N 750000 (OSi/OSNI definition).
+  const Point2 p = itm_from_wgs84(-8.0, 53.5);
+  EXPECT_NEAR(p.e_m, 600000.0, 0.01);
+  EXPECT_NEAR(p.n_m, 750000.0, 0.01);
+  const TerrainStack s = make_synthetic_terrain({.cols = 4, .rows = 4});
+  const Point2 q = stack_from_wgs84(s, -6.26, 53.345);
+  const Point2 r = itm_from_wgs84(-6.26, 53.345);
+  EXPECT_NEAR(q.e_m, r.e_m, 1e-6);
+  const Wgs84Transform t(2157);
+  const Point2 back = t.inverse(r.e_m, r.n_m);
+  EXPECT_NEAR(back.e_m, -6.26, 1e-9);
+  EXPECT_NEAR(back.n_m, 53.345, 1e-9);
+  EXPECT_THROW(itm_from_wgs84(std::nan(""), 53), InputError);
+  EXPECT_THROW(itm_from_wgs84(-8, 95), InputError);
+  EXPECT_THROW(Wgs84Transform(999999), InputError);
+}
+
+TEST(TerrainDataDir, SearchOrderAndErrors) {
+  test::TempDir dir;
+  EXPECT_EQ(find_data_dir(dir.path()), dir.path()) << "an explicit folder is taken as is";
+  try {
+    (void)find_data_dir(dir / "nope");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("nope"), std::string::npos);
+  }
+  const auto path = data_search_path(dir.path());
+  ASSERT_GE(path.size(), 3u);
+  EXPECT_EQ(path.front(), fs::absolute(dir.path()).lexically_normal());
+  bool has_shared = false;
+  for (const auto& p : path) has_shared |= p.string().find("shared/assets/ireland") != std::string::npos;
+  EXPECT_TRUE(has_shared);
+
+  const char* old = std::getenv("SKYRELAY_DATA");
+  const std::string saved = old ? old : "";
+  test::write_file_text(dir / kDefaultLandmask, "x");
+  ::setenv("SKYRELAY_DATA", dir.path().c_str(), 1);
+  EXPECT_EQ(find_data_dir(std::nullopt), fs::absolute(dir.path()).lexically_normal());
+  if (old)
+    ::setenv("SKYRELAY_DATA", saved.c_str(), 1);
+  else
+    ::unsetenv("SKYRELAY_DATA");
+}
+
+}  // namespace
+}  // namespace skyrelay
