@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/grid.h"
+#include "core/units.h"
 #include "core/progress.h"
 #include "coverage/link.h"
 
@@ -27,16 +28,44 @@ struct CoverageRaster {
   std::vector<float> rssi_dbm;     ///< NaN outside the radius
   std::vector<std::uint8_t> los;   ///< 1 visible, 0 blocked, 255 outside the radius
   Point3 tx;                       ///< transmitter, z m AMSL
+  double k_factor = kStandardK;    ///< effective Earth-radius factor used (from the LOS scene)
+  double earth_radius_m = kEarthRadius_m;  ///< Earth radius used, m
+};
+
+/// Throws InputError unless `options` is usable on `terrain`: transmitter inside the
+/// grid and finite, tx_agl_m and rx_agl_m finite and >= 0 (a negative height puts a
+/// terminal inside the ground), radius >= 0 (+inf: every cell), budget and model in range.
+void validate_coverage_options(const CoverageOptions& options, const TerrainStack& terrain);
+
+/// Look of the coverage PNG.
+struct CoverageFigureOptions {
+  double contour_dbm = -90.0;     ///< RSSI threshold drawn as a contour (tau_a, DESIGN §2), dBm
+  double rssi_min_dbm = -130.0;   ///< RSSI at the bottom of the colour scale, dBm
+  double rssi_max_dbm = -50.0;    ///< RSSI at the top of the colour scale, dBm
+  double relief_exaggeration = 3.0;  ///< vertical exaggeration of the hillshade (z factor)
+  int map_size_px = 900;          ///< the longer side of the map panel, pixels (cells are upscaled to it)
+  /// The map shows the bounding box of the covered cells, grown by this factor about its
+  /// centre and clamped to the grid.
+  double crop_margin = 1.08;
 };
 
 /// Fills a coverage raster for every cell of the terrain grid. Throws InputError if the
 /// transmitter lies outside the terrain, below the surface, or any value is non-finite
-/// or out of range (negative radius, ...).
+/// or out of range (negative radius, ...): see validate_coverage_options.
+/// The transmitter stands tx_agl_m above TerrainStack::surface_elevation_m at tx_itm.
+/// LOS of every cell comes from one LosScene::visible_raster call (its 255 marks the
+/// cells outside the radius); RSSI per cell then runs in parallel (TBB) through
+/// LinkEvaluator::evaluate_known_los. Progress: one unit per row.
 CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOptions& options,
                                 Progress* progress = nullptr);
 
 /// Writes band 1 RSSI (float32 dBm, nodata NaN) and band 2 LOS (1/0/255, nodata 255)
-/// as a tiled, compressed GeoTIFF on the terrain CRS, atomically.
+/// as a tiled, compressed GeoTIFF on the terrain CRS, atomically. Both bands are
+/// float32 (a GeoTIFF holds one type for all bands), and the file's single nodata value
+/// (GDAL_NODATA is one tag per file) is NaN: band 2's 255 is a documented value, not a
+/// GDAL nodata. Metadata: transmitter, heights,
+/// radius, model and its parameters, k, frequency, power and gains, land-cover losses,
+/// terrain hash and provenance, software version.
 void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& terrain,
                             const CoverageOptions& options, const std::filesystem::path& path);
 
@@ -44,5 +73,9 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
 /// the transmitter marker and a scale bar. Atomically.
 void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrain,
                         double contour_dbm, const std::filesystem::path& path);
+/// Same, with every figure setting. The map is cropped to the covered cells (plus
+/// crop_margin) and upscaled by an integer factor; RSSI is not interpolated.
+void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrain,
+                        const CoverageFigureOptions& figure, const std::filesystem::path& path);
 
 }  // namespace skyrelay

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/geometry.h"
+#include "propagation/landcover_loss.h"
 #include "raycast/los_scene.h"
 #include "terrain/terrain_stack.h"
 
@@ -39,7 +40,18 @@ struct LinkModel {
   /// Apply the land-cover loss of the ground terminal's cell (access links: yes;
   /// backhaul at the UAV: no).
   bool landcover_at_ground = true;
+  /// Edges of the Deygout construction (kDeygout), 1..3.
+  int deygout_max_edges = 3;
+  /// Land-cover loss per class at the ground terminal, dB. Defaults match
+  /// assets/landcover_loss.csv; load_landcover_loss_table() reads another table.
+  LandcoverLossTable landcover_loss;
 };
+
+/// Throws InputError unless every field of `model` is in range (profile step in
+/// (0, 0.5] cells, constant >= 0 dB and finite, Deygout edges 1..3).
+void validate_link_model(const LinkModel& model);
+/// Throws InputError unless power and gains are finite and the frequency is in range.
+void validate_link_budget(const LinkBudget& budget);
 
 /// Result of one link evaluation. RSSI = P_tx + G_tx + G_rx - path_loss - obstruction - landcover.
 struct LinkResult {
@@ -53,18 +65,32 @@ struct LinkResult {
 /// Evaluates links over one terrain. Thread-safe; holds references to the scene.
 class LinkEvaluator {
  public:
+  /// Validates `model` (validate_link_model) and keeps a reference to `scene`.
   LinkEvaluator(const LosScene& scene, LinkModel model);
 
-  /// Link from `tx` to `rx` (terrain CRS, z in m AMSL). `ground` is the terminal whose
-  /// land-cover cell loss applies (when model.landcover_at_ground), normally rx.
+  /// Link from `tx` to `rx` (terrain CRS, z in m AMSL). rx is the ground terminal: the
+  /// loss of its cell's land-cover class applies when model.landcover_at_ground.
+  /// LOS comes from LosScene::visible. In NLOS, kKnifeEdge / kDeygout sample the terrain
+  /// surface every profile_step_cells cells along the path (interior points only), add
+  /// the Earth bulge s(1-s)d^2/(2kR) with k and R of the scene (none for k = inf), and
+  /// take J(nu) at the dominant edge, or the Deygout sum; kConstant adds
+  /// constant_nlos_db; kRmaAv replaces FSPL + obstruction by TR 36.777 RMa-AV LoS / NLoS
+  /// path loss, with h_UT the larger height above ground of the two terminals.
+  /// Throws InputError for non-finite points, coincident terminals, a ground terminal
+  /// outside the terrain grid, or inputs outside a model's hard limits.
   [[nodiscard]] LinkResult evaluate(const Point3& tx, const Point3& rx, const LinkBudget& budget) const;
 
   /// Same, when LOS is already known (from a batched query).
+  /// LOS here means the straight segment clears the terrain (LosScene's rule).
   [[nodiscard]] LinkResult evaluate_known_los(const Point3& tx, const Point3& rx, bool los,
                                               const LinkBudget& budget) const;
 
   [[nodiscard]] const LosScene& scene() const { return scene_; }
   [[nodiscard]] const LinkModel& model() const { return model_; }
+
+  /// Obstruction loss, dB, of an NLOS path from the terrain profile (kKnifeEdge or
+  /// kDeygout; 0 for the other models). Exposed for tests and diagnostics.
+  [[nodiscard]] double profile_obstruction_db(const Point3& tx, const Point3& rx, double freq_ghz) const;
 
  private:
   const LosScene& scene_;

@@ -1,0 +1,88 @@
+#include "coverage/coverage.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace skyrelay {
+
+void validate_coverage_options(const CoverageOptions& o, const TerrainStack& terrain) {
+  std::ostringstream os;
+  if (!std::isfinite(o.tx_itm.e_m) || !std::isfinite(o.tx_itm.n_m)) {
+    os << "transmitter position (" << o.tx_itm.e_m << ", " << o.tx_itm.n_m << "): expected finite coordinates";
+    throw InputError(os.str());
+  }
+  if (!terrain.grid.cell_from_itm(o.tx_itm.e_m, o.tx_itm.n_m)) {
+    os.precision(10);
+    os << "transmitter (" << o.tx_itm.e_m << ", " << o.tx_itm.n_m << ") lies outside the terrain (E "
+       << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
+       << terrain.grid.north_m << ")";
+    throw InputError(os.str());
+  }
+  if (!std::isfinite(o.tx_agl_m) || o.tx_agl_m < 0.0) {
+    os << "transmitter height " << o.tx_agl_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
+    throw InputError(os.str());
+  }
+  if (!std::isfinite(o.rx_agl_m) || o.rx_agl_m < 0.0) {
+    os << "receiver height " << o.rx_agl_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
+    throw InputError(os.str());
+  }
+  if (std::isnan(o.radius_m) || o.radius_m < 0.0) {
+    os << "coverage radius " << o.radius_m << " m: expected a radius >= 0 m (inf: the whole grid)";
+    throw InputError(os.str());
+  }
+  validate_link_budget(o.budget);
+  validate_link_model(o.model);
+}
+
+CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOptions& options, Progress* progress) {
+  const TerrainStack& terrain = links.scene().terrain();
+  validate_coverage_options(options, terrain);
+  const GridSpec& grid = terrain.grid;
+
+  CoverageRaster out;
+  out.grid = grid;
+  out.k_factor = links.scene().options().k_factor;
+  out.earth_radius_m = links.scene().options().earth_radius_m;
+  out.tx = {options.tx_itm.e_m, options.tx_itm.n_m,
+            terrain.surface_elevation_m(options.tx_itm.e_m, options.tx_itm.n_m) + options.tx_agl_m};
+  out.los.assign(grid.size(), 255);
+  out.rssi_dbm.assign(grid.size(), std::numeric_limits<float>::quiet_NaN());
+
+  progress_begin(progress, "coverage LOS", 1);
+  links.scene().visible_raster(out.tx, options.rx_agl_m, options.radius_m, out.los);
+  progress_end(progress);
+
+  progress_begin(progress, "coverage RSSI", static_cast<std::size_t>(grid.rows));
+  // Rows are independent; small grains keep both cores busy near the transmitter, where
+  // NLOS profiles are short, and far from it, where they are long.
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.rows, 4), [&](const tbb::blocked_range<int>& rows) {
+    for (int r = rows.begin(); r < rows.end(); ++r) {
+      for (int c = 0; c < grid.cols; ++c) {
+        const std::size_t i = grid.index(c, r);
+        const std::uint8_t los = out.los[i];
+        if (los == 255) continue;
+        const Point2 p = grid.itm_from_cell(c, r);
+        const Point3 rx{p.e_m, p.n_m, terrain.surface_elevation_m(p.e_m, p.n_m) + options.rx_agl_m};
+        if (distance_3d_m(out.tx, rx) <= 0.0) {
+          std::ostringstream os;
+          os << "transmitter coincides with the receiver of cell (" << c << ", " << r
+             << "): give tx and rx different heights";
+          throw InputError(os.str());
+        }
+        out.rssi_dbm[i] = static_cast<float>(
+            links.evaluate_known_los(out.tx, rx, los == 1, options.budget).rssi_dbm);
+      }
+      progress_advance(progress, 1);
+    }
+  });
+  progress_end(progress);
+  return out;
+}
+
+}  // namespace skyrelay

@@ -1,0 +1,121 @@
+// GeoTIFF output of a coverage raster (GDAL GTiff driver, written atomically).
+#include <cpl_error.h>
+#include <gdal_priv.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/version.h"
+#include "coverage/coverage.h"
+#include "terrain/gdal_env.h"
+
+namespace skyrelay {
+namespace {
+
+struct DatasetCloser {
+  void operator()(GDALDataset* ds) const noexcept {
+    if (ds) GDALClose(GDALDataset::ToHandle(ds));
+  }
+};
+using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(12);
+  os << v;
+  return os.str();
+}
+
+void write_band(GDALDataset& ds, int band, const std::vector<float>& data, const GridSpec& g,
+                const char* description, const std::filesystem::path& path) {
+  GDALRasterBand* b = ds.GetRasterBand(band);
+  b->SetDescription(description);
+  if (b->RasterIO(GF_Write, 0, 0, g.cols, g.rows, const_cast<float*>(data.data()), g.cols, g.rows,
+                  GDT_Float32, 0, 0) != CE_None)
+    throw RunError(path.string() + ": cannot write band " + std::to_string(band) + ": " + last_gdal_error());
+}
+
+}  // namespace
+
+void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& terrain,
+                            const CoverageOptions& options, const std::filesystem::path& path) {
+  const GridSpec& g = raster.grid;
+  SKYRELAY_CHECK(raster.rssi_dbm.size() == g.size() && raster.los.size() == g.size(),
+                 "coverage raster arrays do not match its grid");
+  ensure_gdal_ready();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  if (!driver) throw RunError("GDAL has no GTiff driver");
+
+  AtomicOutput out(path);
+  {
+    const char* create_options[] = {"TILED=YES",      "BLOCKXSIZE=256",   "BLOCKYSIZE=256",
+                                    "COMPRESS=DEFLATE", "PREDICTOR=3",    "BIGTIFF=IF_SAFER",
+                                    nullptr};
+    DatasetPtr ds(driver->Create(out.temp_path().c_str(), g.cols, g.rows, 2, GDT_Float32,
+                                 const_cast<char**>(create_options)));
+    if (!ds) throw RunError(path.string() + ": cannot create GeoTIFF: " + last_gdal_error());
+    double gt[6];
+    g.geotransform(gt);
+    ds->SetGeoTransform(gt);
+    if (!terrain.crs_wkt.empty()) ds->SetProjection(terrain.crs_wkt.c_str());
+
+    // A GeoTIFF holds one nodata value for all its bands (the GDAL_NODATA tag), so the
+    // file's nodata is NaN, the RSSI band's; the LOS band marks cells outside the radius
+    // with the value 255, as its description and the metadata say.
+    ds->GetRasterBand(1)->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+    write_band(*ds, 1, raster.rssi_dbm, g, "rssi_dbm", path);
+    std::vector<float> los(raster.los.begin(), raster.los.end());
+    write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, 255 outside radius)", path);
+
+    // Provenance first (the terrain's sources and attributions), then this product's keys.
+    for (const auto& [key, value] : terrain.metadata)
+      ds->SetMetadataItem(("terrain_" + key).c_str(), value.c_str());
+    const LinkModel& m = options.model;
+    const std::pair<const char*, std::string> items[] = {
+        {"product", "skyrelay coverage raster"},
+        {"software", std::string("skyrelay ") + kVersion},
+        {"tx_e_m", num(raster.tx.e_m)},
+        {"tx_n_m", num(raster.tx.n_m)},
+        {"tx_z_m_amsl", num(raster.tx.z_m)},
+        {"tx_agl_m", num(options.tx_agl_m)},
+        {"rx_agl_m", num(options.rx_agl_m)},
+        {"radius_m", num(options.radius_m)},
+        {"model", obstruction_model_name(m.model)},
+        {"constant_nlos_db", num(m.constant_nlos_db)},
+        {"deygout_max_edges", std::to_string(m.deygout_max_edges)},
+        {"profile_step_cells", num(m.profile_step_cells)},
+        {"landcover_at_ground", m.landcover_at_ground ? "true" : "false"},
+        {"landcover_loss_db", [&] {
+           std::ostringstream os;
+           for (std::size_t c = 0; c < kLandcoverClassNames.size(); ++c)
+             os << (c ? "," : "") << kLandcoverClassNames[c] << "=" << num(m.landcover_loss.loss_db[c]);
+           return os.str();
+         }()},
+        {"k_factor", std::isinf(raster.k_factor) ? std::string("inf") : num(raster.k_factor)},
+        {"earth_radius_m", num(raster.earth_radius_m)},
+        {"freq_ghz", num(options.budget.freq_ghz)},
+        {"tx_power_dbm", num(options.budget.tx_power_dbm)},
+        {"tx_gain_dbi", num(options.budget.tx_gain_dbi)},
+        {"rx_gain_dbi", num(options.budget.rx_gain_dbi)},
+        {"los_values", "1 visible, 0 blocked, 255 outside the radius (band 2)"},
+        {"rssi_formula", "P_tx + G_tx + G_rx - path_loss - obstruction - landcover"},
+        {"terrain_hash", terrain.content_hash()},
+    };
+    for (const auto& [key, value] : items) ds->SetMetadataItem(key, value.c_str());
+
+    // Closing flushes the tiles; GDAL 3.6's GDALClose returns nothing, so read the error state.
+    CPLErrorReset();
+    GDALClose(GDALDataset::ToHandle(ds.release()));
+    if (CPLGetLastErrorType() >= CE_Failure)
+      throw RunError(path.string() + ": cannot finish GeoTIFF: " + last_gdal_error());
+  }
+  out.commit();
+}
+
+}  // namespace skyrelay

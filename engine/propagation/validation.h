@@ -1,0 +1,51 @@
+#pragma once
+// Two-tier input validation shared by the propagation models (after NTIA ITM):
+//  * outside a model's hard limits (NaN, negative distance, frequency out of range, ...)
+//    the call throws InputError naming the value and the accepted range;
+//  * near a limit (inside the hard range but outside the range the model was fitted or
+//    validated on) the result is still returned, and a warning is logged once per
+//    process and per kind through spdlog. Every occurrence is counted, so callers and
+//    tests can see how often a model was extrapolated.
+// The table of warnings and errors is in docs/propagation.md.
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+namespace skyrelay {
+
+/// Kinds of near-limit warning raised by the propagation models.
+enum class PropagationWarning : int {
+  kFrequencyOutsideValidated = 0,  ///< f outside 0.03-100 GHz (P.525/P.526 scope used here)
+  kFreeSpaceNearField,             ///< d < 10 wavelengths: far-field FSPL is optimistic
+  kRmaAvFrequency,                 ///< RMa-AV outside 0.5-7 GHz
+  kRmaAvLowHeight,                 ///< RMa-AV aerial terminal at 1.5-10 m (TR 36.777 uses terrestrial RMa there)
+  kRmaAvHighHeight,                ///< RMa-AV aerial terminal above 300 m
+  kRmaAvLongDistance,              ///< RMa-AV d_2D beyond 10 km
+  kLargeLandcoverLoss,             ///< a land-cover loss above 40 dB
+};
+inline constexpr int kPropagationWarningCount = 7;
+
+/// Logs `message` (spdlog warn) the first time `kind` occurs in this process and
+/// counts every occurrence. Thread-safe and cheap after the first call.
+void warn_near_limit(PropagationWarning kind, const std::string& message);
+
+/// How many times `kind` has been raised in this process.
+std::uint64_t propagation_warning_count(PropagationWarning kind);
+
+/// Throws InputError "<what>: expected a finite number, got <v>".
+[[noreturn]] void throw_not_finite(double v, const char* what);
+
+/// Throws InputError "<what>: expected a finite number, got <v>" unless v is finite.
+/// Inline: it guards every sample of a diffraction profile.
+inline void require_finite_value(double v, const char* what) {
+  if (!std::isfinite(v)) throw_not_finite(v, what);
+}
+
+/// Checks a carrier frequency, GHz. Hard range 0.001-1000 GHz (InputError outside);
+/// warns (kFrequencyOutsideValidated) outside 0.03-100 GHz.
+void validate_frequency_ghz(double freq_ghz);
+
+/// Free-space wavelength, m, of a carrier in GHz (validated as above).
+double wavelength_m(double freq_ghz);
+
+}  // namespace skyrelay

@@ -1,0 +1,1 @@
+skyrelay_add_test_suite(skyrelay_propagation_tests LIBS skyrelay::propagation)

@@ -1,0 +1,204 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "propagation/diffraction.h"
+#include "propagation/validation.h"
+
+namespace skyrelay {
+namespace {
+
+// Independent reference: Fresnel integrals C(v), S(v) by composite Simpson's rule, and
+// the exact single knife-edge loss J = -20 log10( sqrt((1-C-S)^2 + (C-S)^2) / 2 )
+// (ITU-R P.526 eq. 30), which eq. 31 approximates.
+void fresnel_simpson(double v, double& c, double& s) {
+  constexpr int n = 20'000;  // even
+  const double h = v / n;
+  c = s = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double t = i * h;
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    c += w * std::cos(kPi * t * t / 2.0);
+    s += w * std::sin(kPi * t * t / 2.0);
+  }
+  c *= h / 3.0;
+  s *= h / 3.0;
+}
+
+double exact_knife_edge_db(double nu) {
+  double c = 0, s = 0;
+  fresnel_simpson(nu, c, s);
+  return -20.0 * std::log10(std::sqrt((1 - c - s) * (1 - c - s) + (c - s) * (c - s)) / 2.0);
+}
+
+TEST(KnifeEdge, ReferenceIntegratorIsSane) {
+  double c = 0, s = 0;
+  fresnel_simpson(1.0, c, s);
+  EXPECT_NEAR(c, 0.7798934, 1e-6);  // tabulated C(1), S(1)
+  EXPECT_NEAR(s, 0.4382591, 1e-6);
+  EXPECT_NEAR(exact_knife_edge_db(0.0), 20 * std::log10(2.0), 1e-9);  // 6.0206 dB
+}
+
+TEST(KnifeEdge, FollowsTheExactFresnelCurve) {
+  for (double nu : {-0.78, 0.0, 1.0, 2.4})
+    EXPECT_NEAR(knife_edge_loss_db(nu), exact_knife_edge_db(nu), 0.1) << "nu=" << nu;
+  EXPECT_NEAR(knife_edge_loss_db(0.0), 6.0, 0.1);
+  EXPECT_NEAR(knife_edge_loss_db(1.0), 13.9, 0.1);
+}
+
+TEST(KnifeEdge, ZeroAtAndBelowThreshold) {
+  EXPECT_EQ(knife_edge_loss_db(-0.78), 0.0);
+  EXPECT_EQ(knife_edge_loss_db(-3.0), 0.0);
+  EXPECT_GT(knife_edge_loss_db(-0.77), 0.0);
+  EXPECT_THROW((void)knife_edge_loss_db(std::numeric_limits<double>::quiet_NaN()), InputError);
+}
+
+TEST(KnifeEdge, NuByHand) {
+  // h = 10 m, d1 = d2 = 1 km, 2 GHz: nu = 10 sqrt(2/lambda * 2e-3) = 10 * sqrt(0.0266852) = 1.633558.
+  const double lambda = kSpeedOfLight_mps / 2e9;
+  EXPECT_NEAR(knife_edge_nu(10.0, 1000.0, 1000.0, 2.0), 10.0 * std::sqrt(2.0 / lambda * 2e-3), 1e-12);
+  EXPECT_NEAR(knife_edge_nu(10.0, 1000.0, 1000.0, 2.0), 1.633558, 1e-6);
+  EXPECT_LT(knife_edge_nu(-5.0, 300.0, 700.0, 2.0), 0.0);
+  EXPECT_THROW((void)knife_edge_nu(1.0, 0.0, 10.0, 2.0), InputError);
+  EXPECT_THROW((void)knife_edge_nu(1.0, 10.0, -1.0, 2.0), InputError);
+  EXPECT_THROW((void)knife_edge_nu(std::nan(""), 10.0, 10.0, 2.0), InputError);
+  EXPECT_THROW((void)knife_edge_nu(1.0, 10.0, 10.0, -2.0), InputError);
+}
+
+TEST(EarthBulge, StandardAndFlat) {
+  // Mid-path of 20 km at k = 4/3: 0.25 * 4e8 / (2 * 4/3 * R).
+  EXPECT_NEAR(earth_bulge_m(0.5, 20'000.0, kStandardK, kEarthRadius_m),
+              0.25 * 4e8 / (2.0 * kStandardK * kEarthRadius_m), 1e-12);
+  EXPECT_NEAR(earth_bulge_m(0.5, 20'000.0, kStandardK, kEarthRadius_m), 5.886, 0.001);
+  EXPECT_EQ(earth_bulge_m(0.0, 20'000.0, kStandardK, kEarthRadius_m), 0.0);
+  EXPECT_EQ(earth_bulge_m(1.0, 20'000.0, kStandardK, kEarthRadius_m), 0.0);
+  EXPECT_EQ(earth_bulge_m(0.3, 20'000.0, std::numeric_limits<double>::infinity(), kEarthRadius_m), 0.0);
+  EXPECT_THROW((void)earth_bulge_m(1.5, 1000.0, kStandardK, kEarthRadius_m), InputError);
+  EXPECT_THROW((void)earth_bulge_m(0.5, -1.0, kStandardK, kEarthRadius_m), InputError);
+  EXPECT_THROW((void)earth_bulge_m(0.5, 1000.0, 0.0, kEarthRadius_m), InputError);
+  EXPECT_THROW((void)earth_bulge_m(0.5, 1000.0, std::nan(""), kEarthRadius_m), InputError);
+}
+
+// A flat 10 m terrain between terminals at 30 m, with obstacles placed by hand.
+struct Profile {
+  std::vector<double> x, h;
+  DiffractionProfile view(double length_m, double tx_m, double rx_m) const {
+    return {length_m, tx_m, rx_m, x, h};
+  }
+};
+
+Profile flat_profile(double length_m, double step_m, double ground_m) {
+  Profile p;
+  for (double x = step_m; x < length_m - 1e-9; x += step_m) {
+    p.x.push_back(x);
+    p.h.push_back(ground_m);
+  }
+  return p;
+}
+
+void raise_at(Profile& p, double x_m, double h_m) {
+  for (std::size_t i = 0; i < p.x.size(); ++i)
+    if (std::abs(p.x[i] - x_m) < 1e-9) p.h[i] = h_m;
+}
+
+TEST(SingleEdge, DominantEdgeByHand) {
+  Profile p = flat_profile(4000.0, 100.0, 10.0);
+  raise_at(p, 1000.0, 45.0);  // 15 m above the 30 m chord, d1 = 1 km, d2 = 3 km
+  raise_at(p, 3000.0, 35.0);  // 5 m above, smaller nu
+  const auto r = single_edge_diffraction(p.view(4000.0, 30.0, 30.0), 2.0);
+  const double nu = knife_edge_nu(15.0, 1000.0, 3000.0, 2.0);
+  ASSERT_EQ(r.edge_count, 1);
+  EXPECT_DOUBLE_EQ(r.edges[0].distance_m, 1000.0);
+  EXPECT_NEAR(r.edges[0].clearance_m, 15.0, 1e-12);
+  EXPECT_NEAR(r.edges[0].nu, nu, 1e-12);
+  EXPECT_NEAR(r.loss_db, knife_edge_loss_db(nu), 1e-12);
+}
+
+TEST(SingleEdge, SlopedChordAndClearPath) {
+  // Terminals at 0 m and 100 m over 1 km: chord at 50 m mid-path; an edge at 50 m is nu=0.
+  Profile p;
+  p.x = {250.0, 500.0, 750.0};
+  p.h = {0.0, 50.0, 0.0};
+  const auto r = single_edge_diffraction(p.view(1000.0, 0.0, 100.0), 2.0);
+  EXPECT_NEAR(r.edges[0].nu, 0.0, 1e-12);
+  EXPECT_NEAR(r.loss_db, 6.03, 0.01);
+  // Well clear (edges far below the chord): no loss, no edge.
+  Profile low = flat_profile(5000.0, 200.0, 0.0);
+  const auto clear = single_edge_diffraction(low.view(5000.0, 100.0, 100.0), 2.0);
+  EXPECT_EQ(clear.edge_count, 0);
+  EXPECT_EQ(clear.loss_db, 0.0);
+  // No samples at all.
+  Profile none;
+  EXPECT_EQ(single_edge_diffraction(none.view(100.0, 1.0, 1.0), 2.0).loss_db, 0.0);
+}
+
+TEST(Deygout, TwoRidgesAtLeastSingleEdgeAndByHand) {
+  Profile p = flat_profile(6000.0, 100.0, 0.0);
+  raise_at(p, 2000.0, 60.0);  // ridge A: 30 m above the 30 m chord
+  raise_at(p, 4000.0, 55.0);  // ridge B: 25 m above
+  const auto view = p.view(6000.0, 30.0, 30.0);
+  const auto single = single_edge_diffraction(view, 2.0);
+  const auto dey = deygout_diffraction(view, 2.0, 3);
+  // Principal: nu_A = knife_edge_nu(30, 2000, 4000) vs nu_B = knife_edge_nu(25, 4000, 2000).
+  const double nu_a = knife_edge_nu(30.0, 2000.0, 4000.0, 2.0);
+  ASSERT_GT(nu_a, knife_edge_nu(25.0, 4000.0, 2000.0, 2.0));
+  EXPECT_NEAR(single.loss_db, knife_edge_loss_db(nu_a), 1e-12);
+  // Sub-path A-rx: chord from (2000, 60) to (6000, 30); at 4000 m it is at 45 m, B is 10 m above.
+  const double nu_b = knife_edge_nu(10.0, 2000.0, 2000.0, 2.0);
+  // Sub-path tx-A: chord from (0, 30) to (2000, 60); the flat 0 m ground is far below.
+  ASSERT_EQ(dey.edge_count, 2);
+  EXPECT_DOUBLE_EQ(dey.edges[0].distance_m, 2000.0);
+  EXPECT_DOUBLE_EQ(dey.edges[1].distance_m, 4000.0);
+  EXPECT_NEAR(dey.edges[1].clearance_m, 10.0, 1e-9);
+  EXPECT_NEAR(dey.loss_db, knife_edge_loss_db(nu_a) + knife_edge_loss_db(nu_b), 1e-9);
+  EXPECT_GT(dey.loss_db, single.loss_db + 5.0);
+  // One edge is the single-edge answer; two edges keep the larger sub-path edge.
+  EXPECT_DOUBLE_EQ(deygout_diffraction(view, 2.0, 1).loss_db, single.loss_db);
+  EXPECT_NEAR(deygout_diffraction(view, 2.0, 2).loss_db, dey.loss_db, 1e-12);
+}
+
+TEST(Deygout, ThreeEdges) {
+  Profile p = flat_profile(9000.0, 100.0, 0.0);
+  raise_at(p, 4500.0, 80.0);  // principal, 50 m above the 30 m chord
+  raise_at(p, 2000.0, 60.0);  // tx side
+  raise_at(p, 7000.0, 58.0);  // rx side
+  const auto view = p.view(9000.0, 30.0, 30.0);
+  const auto dey = deygout_diffraction(view, 2.0, 3);
+  ASSERT_EQ(dey.edge_count, 3);
+  // tx-side sub-path: chord (0,30)-(4500,80); at 2000 m: 30 + 50*2000/4500 = 52.222 m.
+  const double ht = 60.0 - (30.0 + 50.0 * 2000.0 / 4500.0);
+  const double hr = 58.0 - (80.0 - 50.0 * 2500.0 / 4500.0);
+  const double expected = knife_edge_loss_db(knife_edge_nu(50.0, 4500.0, 4500.0, 2.0)) +
+                          knife_edge_loss_db(knife_edge_nu(ht, 2000.0, 2500.0, 2.0)) +
+                          knife_edge_loss_db(knife_edge_nu(hr, 2500.0, 2000.0, 2.0));
+  EXPECT_NEAR(dey.loss_db, expected, 1e-9);
+  const auto two = deygout_diffraction(view, 2.0, 2);
+  EXPECT_EQ(two.edge_count, 2);
+  EXPECT_LT(two.loss_db, dey.loss_db);
+  EXPECT_GE(two.loss_db, single_edge_diffraction(view, 2.0).loss_db);
+}
+
+TEST(Diffraction, RejectsBadProfiles) {
+  Profile p;
+  p.x = {100.0, 50.0};
+  p.h = {0.0, 0.0};
+  EXPECT_THROW((void)single_edge_diffraction(p.view(200.0, 1, 1), 2.0), InputError);  // not increasing
+  p.x = {100.0, 250.0};
+  EXPECT_THROW((void)single_edge_diffraction(p.view(200.0, 1, 1), 2.0), InputError);  // outside path
+  p.x = {100.0};
+  EXPECT_THROW((void)single_edge_diffraction(p.view(200.0, 1, 1), 2.0), InputError);  // sizes
+  p.h = {std::nan("")};
+  EXPECT_THROW((void)single_edge_diffraction(p.view(200.0, 1, 1), 2.0), InputError);
+  p.h = {0.0};
+  EXPECT_THROW((void)single_edge_diffraction(p.view(-5.0, 1, 1), 2.0), InputError);
+  EXPECT_THROW((void)deygout_diffraction(p.view(200.0, 1, 1), 2.0, 0), InputError);
+  EXPECT_THROW((void)deygout_diffraction(p.view(200.0, 1, 1), 2.0, 4), InputError);
+  EXPECT_THROW((void)deygout_diffraction(p.view(200.0, 1, 1), std::nan(""), 3), InputError);
+}
+
+}  // namespace
+}  // namespace skyrelay
