@@ -40,9 +40,23 @@ struct Segment {
 /// Every vertex and every terminal is lowered by r^2/(2kR), r = distance to the frame
 /// centre, which gives the exact standard bulge s(1-s)d^2/(2kR) for every chord.
 /// Thread-safe for concurrent queries once constructed.
+///
+/// The frame centre is the cell centre (cols/2, rows/2), so with whole-metre cell sizes
+/// every vertex, and the horizontal part of every ray between cell centres, is exact in
+/// float32. The mesh is a sheet over the hull of the cell centres: points outside the
+/// grid are allowed, and a segment meets terrain only where it passes over that hull
+/// (a segment that stays below the sheet without crossing it is not blocked either, so
+/// place terminals on or above the surface).
 class LosScene {
  public:
+  /// Builds the mesh and its BVH (about 0.2-0.4 s for the 1200 x 950 Ireland grid).
+  /// The scene keeps a reference to `terrain`, which must outlive it. Throws InputError
+  /// for a grid smaller than 2 x 2, an elevation array of the wrong size, a non-finite
+  /// elevation, or options out of range (k <= 0 or NaN, R <= 0, eps < 0, threads < 0);
+  /// RunError if Embree fails.
   explicit LosScene(const TerrainStack& terrain, const LosOptions& options = {});
+  /// A scene over a temporary stack would dangle.
+  LosScene(TerrainStack&&, const LosOptions& = {}) = delete;
   ~LosScene();
   LosScene(const LosScene&) = delete;
   LosScene& operator=(const LosScene&) = delete;
@@ -50,17 +64,24 @@ class LosScene {
   LosScene& operator=(LosScene&&) noexcept;
 
   /// True if the segment a-b (shrunk by end_epsilon_m at each end) misses the terrain.
+  /// A segment no longer than 2 * end_epsilon_m (a zero-length one included) is visible.
+  /// Throws InputError if a coordinate is not finite; points outside the grid are fine.
   [[nodiscard]] bool visible(const Point3& a, const Point3& b) const;
 
   /// Batched LOS: out[i] = 1 if segs[i] is clear, else 0. Parallel (TBB), using
-  /// rtcOccluded1M over blocks of segments; callers get best speed when consecutive
-  /// segments are spatially coherent. out.size() must equal segs.size().
+  /// rtcOccluded1M over blocks of 256 segments, traced in the Z-order of their `a`
+  /// terminals (batches of more than 512 are reordered internally; out keeps the
+  /// caller's order). Throws InputError if out.size() != segs.size()
+  /// or a coordinate is not finite.
   void visible_batch(std::span<const Segment> segs, std::span<std::uint8_t> out) const;
 
   /// LOS raster: from `tx` to a receiver `rx_agl_m` above the surface at the centre of
   /// every cell of the terrain grid within horizontal `radius_m` of tx.
   /// out[grid.index(c, r)] = 1 visible, 0 blocked, 255 outside the radius.
-  /// Receivers are traversed in 4x4 tiles for coherence. out.size() == grid.size().
+  /// Receivers are traversed in 4x4 tiles for coherence. A receiver is exactly
+  /// rx_agl_m above its mesh vertex (terrain.elevation_at). Throws InputError if tx or
+  /// rx_agl_m is not finite, radius_m is negative or NaN (+inf is allowed), or
+  /// out.size() != grid.size(). A tx outside the grid is allowed.
   void visible_raster(const Point3& tx, double rx_agl_m, double radius_m,
                       std::span<std::uint8_t> out) const;
 
