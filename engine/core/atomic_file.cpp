@@ -46,8 +46,15 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
   fs::path dir = final_.parent_path();
   if (dir.empty()) dir = ".";
   std::error_code ec;
-  if (!fs::is_directory(dir, ec))
+  if (!fs::is_directory(dir, ec)) {
+    // Name the first component that is missing or is not a directory.
+    fs::path p = dir;
+    while (p.has_parent_path() && p.parent_path() != p && !fs::exists(p.parent_path(), ec)) p = p.parent_path();
+    if (fs::exists(p, ec))
+      throw InputError(final_.string() + ": output directory '" + dir.string() + "' cannot be created: '" +
+                       p.string() + "' is not a directory");
     throw InputError(final_.string() + ": output directory '" + dir.string() + "' does not exist");
+  }
   if (::access(dir.c_str(), W_OK) != 0)
     throw InputError(final_.string() + ": output directory '" + dir.string() + "' is not writable");
   if (fs::is_directory(final_, ec))

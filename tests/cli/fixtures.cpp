@@ -3,6 +3,7 @@
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
+#include <algorithm>
 #include <fstream>
 #include <stdexcept>
 #include <vector>
@@ -11,20 +12,21 @@
 
 namespace skyrelay::test {
 
-void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m) {
+void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m, float landclass,
+                      int bands) {
   ensure_gdal_ready();
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
-  GDALDataset* ds = drv->Create(path.c_str(), cols, rows, 3, GDT_Float32, nullptr);
+  GDALDataset* ds = drv->Create(path.c_str(), cols, rows, bands, GDT_Float32, nullptr);
   if (!ds) throw std::runtime_error("cannot create " + path.string());
   double gt[6] = {560000.0, 400.0, 0.0, 700000.0, 0.0, -400.0};
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;
   srs.importFromEPSG(2157);
   ds->SetSpatialRef(&srs);
-  const float values[3] = {height_m, 1.0f, 0.0f};
+  const float values[3] = {height_m, landclass, 0.0f};
   const char* names[3] = {"elevation_m", "landcover_class", "dem_source"};
   std::vector<float> buf(static_cast<std::size_t>(cols) * rows);
-  for (int b = 0; b < 3; ++b) {
+  for (int b = 0; b < bands; ++b) {
     std::fill(buf.begin(), buf.end(), values[b]);
     GDALRasterBand* band = ds->GetRasterBand(b + 1);
     band->SetDescription(names[b]);

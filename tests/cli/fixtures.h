@@ -4,8 +4,10 @@
 
 namespace skyrelay::test {
 
-/// A valid 3-band terrain stack GeoTIFF (EPSG:2157, 400 m, cols x rows), flat at height_m, open land.
-void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m);
+/// A terrain stack GeoTIFF (EPSG:2157, 400 m, cols x rows, north-west corner at ITM
+/// (560000, 700000)), flat at height_m, one land class; `bands` < 3 makes a bad one.
+void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m,
+                      float landclass = 1.0f, int bands = 3);
 /// A single-band GeoTIFF with no geotransform and no CRS.
 void write_ungeoreferenced_tif(const std::filesystem::path& path);
 /// A file that starts like a TIFF and then holds garbage.

@@ -1,0 +1,181 @@
+// `skyrelay demo`: the main job on the default data, end to end.
+//   1. the terrain stack of Ireland (cached), with its picture and summary;
+//   2. a coverage raster and picture for a UAV at 120 m over the default scenario's region;
+//   3. the CS-FUB cache of the default scenario (reused when valid), one seeded episode of
+//      N*(t) with its CSV, GeoJSON and map figure, and the feasibility breakdown.
+// Without real data it falls back, with a warning, to a seeded synthetic terrain and a
+// scenario centred on it.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cli.h"
+#include "coverage/coverage.h"
+#include "relay/csfub.h"
+#include "relay/csfub_output.h"
+#include "relay/mobility.h"
+#include "relay/scenario.h"
+#include "relay/simulator.h"
+#include "terrain/prepare.h"
+#include "terrain/synthetic.h"
+
+namespace skyrelay::cli {
+namespace {
+namespace fs = std::filesystem;
+
+/// Options of `demo`.
+struct DemoOptions {
+  std::string out_dir = "skyrelay-demo";  ///< folder for every output
+  std::string scenario = "lough-derg";    ///< scenario file or built-in name
+  std::optional<std::string> data_dir;    ///< data folder (default: the search path)
+  std::uint64_t seed = 1;                 ///< user trajectory seed of the episode
+  double uav_agl_m = 120.0;               ///< UAV height of the coverage raster, m above ground
+  bool synthetic = false;                 ///< force the synthetic terrain
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Real terrain stack (cached), or nullopt when no data folder is found.
+std::optional<TerrainStack> real_terrain(const DemoOptions& o, const fs::path& tif) {
+  PrepareOptions p;
+  if (o.data_dir) p.data_dir = fs::path(*o.data_dir);
+  try {
+    p.data_dir = find_data_dir(p.data_dir);
+  } catch (const InputError& e) {
+    if (o.data_dir) throw;  // an explicit --data that does not work is an error
+    spdlog::warn("demo: no Ireland data found ({}); falling back to the synthetic terrain", e.what());
+    return std::nullopt;
+  }
+  PrepareResult r = prepare_terrain_cached(p, tif, progress());
+  spdlog::info("demo: terrain stack {} ({}) -> {}", r.reused ? "reused" : "built", r.reason, tif.string());
+  return std::move(r.stack);
+}
+
+/// A scenario on the synthetic terrain: the default scenario's parameters, with the
+/// region and base station moved onto the synthetic grid.
+Scenario synthetic_scenario(Scenario s, const TerrainStack& t) {
+  const Point2 c = t.grid.centre();
+  const double side_m = 0.75 * std::min(t.grid.cols, t.grid.rows) * t.grid.cell_m;
+  s.name = "synthetic";
+  s.region.centre_e_m = c.e_m;
+  s.region.centre_n_m = c.n_m;
+  s.region.width_m = s.region.height_m = std::floor(side_m / (2 * t.grid.cell_m)) * 2 * t.grid.cell_m;
+  s.bs.e_m = c.e_m - 0.3 * s.region.width_m;
+  s.bs.n_m = c.n_m - 0.3 * s.region.height_m;
+  s.users.start_itm.clear();
+  s.uav.start_itm.reset();
+  return s;
+}
+
+void run_demo(const DemoOptions& o) {
+  const auto t_all = std::chrono::steady_clock::now();
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw InputError(o.out_dir + ": cannot create the output folder: " + ec.message());
+  const fs::path out(o.out_dir);
+
+  // 1. Terrain.
+  Scenario scenario = load_scenario(find_scenario_file(o.scenario));
+  std::optional<TerrainStack> terrain;
+  if (!o.synthetic) terrain = real_terrain(o, out / "terrain.tif");
+  if (!terrain) {
+    if (!o.synthetic) spdlog::warn("demo: results below are for a SYNTHETIC terrain, not Ireland");
+    terrain = make_synthetic_terrain({.cols = 160, .rows = 160});
+    write_terrain_products(*terrain, out / "terrain_synthetic.tif");
+    scenario = synthetic_scenario(scenario, *terrain);
+    spdlog::info("demo: synthetic terrain -> {}", (out / "terrain_synthetic.tif").string());
+  }
+
+  // 2. Relay world and a coverage raster from a UAV over the region centre.
+  auto t0 = std::chrono::steady_clock::now();
+  RelayWorld world(scenario, std::move(*terrain));
+  spdlog::info("demo: LOS scene of {} x {} cells built in {:.2f} s", world.terrain().grid.cols,
+               world.terrain().grid.rows, world.scene().build_seconds());
+  CoverageOptions cov;
+  cov.tx_itm = world.region().centre();
+  cov.tx_agl_m = o.uav_agl_m;
+  cov.rx_agl_m = scenario.users.height_m;
+  cov.budget = world.access_budget();
+  cov.model = world.access_links().model();
+  t0 = std::chrono::steady_clock::now();
+  const CoverageRaster raster = compute_coverage(world.access_links(), cov, progress());
+  const double cov_s = seconds_since(t0);
+  const std::string cov_stem = "coverage_uav" + std::to_string(static_cast<int>(o.uav_agl_m)) + "m";
+  write_coverage_geotiff(raster, world.terrain(), cov, out / (cov_stem + ".tif"));
+  write_coverage_png(raster, world.terrain(), scenario.link.tau_access_dbm, out / (cov_stem + ".png"));
+  std::size_t in_radius = 0, covered = 0;
+  for (std::size_t i = 0; i < raster.rssi_dbm.size(); ++i) {
+    if (raster.los[i] == 255) continue;
+    ++in_radius;
+    covered += raster.rssi_dbm[i] >= scenario.link.tau_access_dbm;
+  }
+  spdlog::info("demo: coverage from ({:.0f}, {:.0f}) at {:.0f} m AGL: {} of {} cells >= {:.0f} dBm ({:.3f} s) -> {}",
+               cov.tx_itm.e_m, cov.tx_itm.n_m, o.uav_agl_m, covered, in_radius, scenario.link.tau_access_dbm, cov_s,
+               (out / (cov_stem + ".tif")).string());
+
+  // 3. CS-FUB: cache (reused when it matches), one episode, figure.
+  const fs::path cache_path = out / (scenario.name + ".csfub");
+  std::optional<CsfubCache> cache;
+  if (fs::exists(cache_path)) {
+    try {
+      cache.emplace(CsfubCache::load(cache_path, world));
+      spdlog::info("demo: CS-FUB cache reused: {}", cache_path.string());
+    } catch (const InputError& e) {
+      spdlog::info("demo: CS-FUB cache rebuilt ({})", e.what());
+    }
+  }
+  if (!cache) {
+    t0 = std::chrono::steady_clock::now();
+    CsfubPrecomputeOptions p;
+    p.out = cache_path;
+    p.resume = true;
+    cache.emplace(CsfubCache::compute(world, p, progress()));
+    spdlog::info("demo: CS-FUB cache of {} candidates computed in {:.2f} s -> {}", cache->grid().size(),
+                 seconds_since(t0), cache_path.string());
+  }
+  const UserTrajectories users = generate_user_trajectories(scenario, world.terrain(), o.seed);
+  write_users_csv(users, world.terrain(), out / "users.csv");
+  const CachedCsfub cached(world, *cache);
+  t0 = std::chrono::steady_clock::now();
+  const CsfubEpisode ep = run_csfub_cached(cached, users, -1, nullptr);
+  const double ep_s = seconds_since(t0);
+  std::vector<std::uint8_t> backhaul(cache->grid().size());
+  for (std::size_t i = 0; i < backhaul.size(); ++i) backhaul[i] = cache->backhaul_ok(i);
+  write_csfub_csv(ep, users, out / "csfub.csv");
+  write_csfub_geojson(ep, world, users, out / "csfub.geojson");
+  write_csfub_png(ep, world, users, backhaul, {}, out / "csfub.png");
+  const auto b = ep.breakdown();
+  const double n = static_cast<double>(ep.steps.size());
+  spdlog::info("demo: CS-FUB over {} steps (seed {}): full {:.1f} %, partial {:.1f} %, none {:.1f} % "
+               "({:.2f} us/step) -> {}",
+               ep.steps.size(), o.seed, 100 * b[2] / n, 100 * b[1] / n, 100 * b[0] / n, 1e6 * ep_s / n,
+               (out / "csfub.csv").string());
+  spdlog::info("demo: done in {:.1f} s; outputs in {}/", seconds_since(t_all), o.out_dir);
+}
+
+CommandRegistrar reg(90, [](CLI::App& root) {
+  auto o = std::make_shared<DemoOptions>();
+  CLI::App* cmd = root.add_subcommand(
+      "demo", "Run the main job on the default data: terrain stack, a UAV coverage raster, the CS-FUB cache and "
+              "one episode of N*(t) with its map figure. Outputs go to --out-dir.");
+  cmd->add_option("--out-dir", o->out_dir, "Folder for every output (created if missing)");
+  cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
+  cmd->add_option("--data", o->data_dir, "Data folder (default: the data search path, see docs/terrain.md)");
+  cmd->add_option("--seed", o->seed, "User trajectory seed of the CS-FUB episode");
+  cmd->add_option("--uav-agl", o->uav_agl_m, "UAV height above ground for the coverage raster, m");
+  cmd->add_flag("--synthetic", o->synthetic, "Use the seeded synthetic terrain instead of real data");
+  cmd->callback([o] {
+    require_finite(o->uav_agl_m, "--uav-agl");
+    if (o->uav_agl_m <= 0) throw InputError("--uav-agl: expected a height above ground > 0 m");
+    run_demo(*o);
+  });
+});
+
+}  // namespace
+}  // namespace skyrelay::cli

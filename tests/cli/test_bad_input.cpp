@@ -1,0 +1,194 @@
+// The bad-input matrix: every user-facing error of ERRORS.md, run through the real binary.
+// Each case asserts the exit code, the one-line message (pattern), and that no output
+// file exists afterwards. Case names match the "test" column of ERRORS.md.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "fixtures.h"
+#include "support/test_support.h"
+
+namespace skyrelay::test {
+namespace {
+namespace fs = std::filesystem;
+
+struct BadInput {
+  std::string name;                  ///< ERRORS.md test id
+  std::string args;                  ///< skyrelay arguments; {dir} = the case's folder
+  int exit_code;                     ///< expected exit status
+  std::string message;               ///< ECMAScript regex the error line must match
+  std::vector<std::string> outputs;  ///< files (in {dir}) that must not exist afterwards
+  bool needs_cache = false;          ///< start from ok.csfub and truncated.csfub (from ok.toml)
+};
+
+std::ostream& operator<<(std::ostream& os, const BadInput& c) { return os << c.name; }
+
+std::string substitute(std::string s, const fs::path& dir) {
+  for (auto pos = s.find("{dir}"); pos != std::string::npos; pos = s.find("{dir}"))
+    s.replace(pos, 5, dir.string());
+  return s;
+}
+
+void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+/// Inputs every case may refer to, built once per case folder.
+void build_inputs(const fs::path& dir) {
+  write_flat_stack(dir / "flat.tif", 40, 40, 50.0f);
+  write_flat_stack(dir / "water.tif", 40, 40, 0.0f, /*landclass=*/0.0f);
+  write_flat_stack(dir / "nan.tif", 8, 8, std::nanf(""));
+  write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
+  write_ungeoreferenced_tif(dir / "nogeo.tif");
+  write_corrupt_tif(dir / "corrupt.tif");
+  write_truncated_copy(dir / "flat.tif", dir / "truncated.tif", 600);
+  std::ofstream(dir / "not_a_dir") << "file";
+  // Scenarios on flat.tif (region 8 km square inside it).
+  const std::string base = "name = \"flat\"\n[region]\ncentre_e_m = 568000.0\ncentre_n_m = 692000.0\n"
+                           "width_m = 8000.0\nheight_m = 8000.0\n[bs]\ne_m = 567000.0\nn_m = 691000.0\n";
+  write_text(dir / "ok.toml", base + "[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "other.toml", base + "[candidates]\naltitudes_agl_m = [60.0]\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "unknown_key.toml", base + "[uav]\nbogus_speed = 3.0\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "nan.toml", base + "[uav]\nmin_agl_m = nan\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "inf.toml", base + "[link]\nfreq_ghz = inf\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "inverted.toml",
+             base + "[uav]\nmin_agl_m = 300.0\nmax_agl_m = 30.0\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "outside.toml",
+             "[region]\ncentre_e_m = 400000.0\ncentre_n_m = 900000.0\nwidth_m = 8000.0\nheight_m = 8000.0\n"
+             "[bs]\ne_m = 400000.0\nn_m = 900000.0\n[terrain]\nstack = \"flat.tif\"\n");
+  write_text(dir / "water.toml", base + "[terrain]\nstack = \"water.tif\"\n");
+  write_text(dir / "syntax.toml", "[region\ncentre_e_m = 1\n");
+  write_text(dir / "bad_class_table.csv", "code,class\n211,open\n");
+}
+
+class BadInputTest : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(BadInputTest, FailsCleanly) {
+  const BadInput& c = GetParam();
+  TempDir dir;
+  build_inputs(dir.path());
+  if (c.needs_cache) {
+    // Cases about caches start from a valid cache of ok.toml.
+    const auto r = run_skyrelay("-q csfub precompute --scenario " + (dir / "ok.toml").string() + " --out " +
+                                (dir / "ok.csfub").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    write_truncated_copy(dir / "ok.csfub", dir / "truncated.csfub", fs::file_size(dir / "ok.csfub") / 2);
+  }
+  const std::string args = substitute(c.args, dir.path());
+  const auto before = list_dir(dir.path());
+  const CommandResult r = run_skyrelay("--no-progress " + args);
+  EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
+  // Exactly one error line, and it matches the documented message.
+  std::istringstream lines(r.output);
+  std::string line, error_line;
+  int error_lines = 0;
+  while (std::getline(lines, line))
+    if (line.find("[error]") != std::string::npos || c.exit_code == 1) {
+      ++error_lines;
+      if (error_line.empty()) error_line = line;
+    }
+  if (c.exit_code != 1) EXPECT_EQ(error_lines, 1) << r.output;
+  RecordProperty("exit_code", r.exit_code);
+  RecordProperty("message", error_line);
+  EXPECT_TRUE(std::regex_search(error_line, std::regex(c.message, std::regex::icase)))
+      << "message: " << error_line << "\nexpected pattern: " << c.message;
+  for (const auto& o : c.outputs) EXPECT_FALSE(fs::exists(dir / o)) << o << " was left behind";
+  // Nothing new at all in the folder (no temporary files either), beyond what the
+  // command was asked to read.
+  const auto after = list_dir(dir.path());
+  EXPECT_EQ(after.size(), before.size()) << "new files appeared";
+}
+
+// clang-format off
+const BadInput kCases[] = {
+  // ---- usage (exit 1)
+  {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "no-such-flag", {}},
+  {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out", {}},
+  // ---- terrain prepare / info
+  {"TerrainMissingDem", "terrain prepare --dem {dir}/nope.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "nope\\.tif", {"out.tif", "out.png", "out.json"}},
+  {"TerrainUngeoreferencedDem", "terrain prepare --dem {dir}/nogeo.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "nogeo\\.tif.*georef", {"out.tif", "out.png", "out.json"}},
+  {"TerrainCorruptDem", "terrain prepare --dem {dir}/corrupt.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "corrupt\\.tif", {"out.tif", "out.png", "out.json"}},
+  {"TerrainTruncatedDem", "terrain prepare --dem {dir}/truncated.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "truncated\\.tif", {"out.tif", "out.png", "out.json"}},
+  {"TerrainResolutionZero", "terrain prepare --dem {dir}/flat.tif --res 0 --out {dir}/out.tif", 2, "--res", {"out.tif"}},
+  {"TerrainResolutionNaN", "terrain prepare --dem {dir}/flat.tif --res nan --out {dir}/out.tif", 2, "(res|resolution).*(finite|positive|nan)", {"out.tif"}},
+  {"TerrainExtentMalformed", "terrain prepare --dem {dir}/flat.tif --extent 1,2,3 --out {dir}/out.tif", 2, "--extent", {"out.tif"}},
+  {"TerrainExtentOutsideData", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --extent 400000,900000,404000,904000 --out {dir}/out.tif", 2, "outside|no dem|covers no", {"out.tif"}},
+  {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
+  {"TerrainOutputDirMissing", "terrain synth --out {dir}/no/such/dir/out.tif", 2, "does not exist", {}},
+  {"TerrainOutputUnderAFile", "terrain synth --out {dir}/not_a_dir/out.tif", 2, "not_a_dir' is not a directory", {}},
+  {"TerrainInfoMissing", "terrain info {dir}/nope.tif", 2, "nope\\.tif", {}},
+  {"TerrainInfoUngeoreferenced", "terrain info {dir}/nogeo.tif", 2, "nogeo\\.tif.*georef", {}},
+  {"TerrainInfoCorrupt", "terrain info {dir}/corrupt.tif", 2, "corrupt\\.tif", {}},
+  {"TerrainInfoTooFewBands", "terrain info {dir}/oneband.tif", 2, "oneband\\.tif.*band", {}},
+  {"TerrainInfoNodataVoid", "terrain info {dir}/nan.tif", 2, "nan\\.tif.*(nan|nodata|void)", {}},
+  // ---- coverage
+  {"CoverageTerrainMissing", "coverage --terrain {dir}/nope.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nope\\.tif", {"cov.tif"}},
+  {"CoverageTxOutsideTerrain", "coverage --terrain {dir}/flat.tif --tx 100,100 --out {dir}/cov.tif --png {dir}/cov.png", 2, "outside", {"cov.tif", "cov.png"}},
+  {"CoverageTxHeightNaN", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl nan --out {dir}/cov.tif", 2, "nan|finite", {"cov.tif"}},
+  {"CoverageTxInsideGround", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl -10 --out {dir}/cov.tif", 2, "ground|agl|>= 0", {"cov.tif"}},
+  {"CoverageNegativeRadius", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --radius-m -5 --out {dir}/cov.tif", 2, "radius", {"cov.tif"}},
+  {"CoverageTxNotANumber", "coverage --terrain {dir}/flat.tif --tx 568000,abc --out {dir}/cov.tif", 2, "--tx", {"cov.tif"}},
+  {"CoverageBadK", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --k -1 --out {dir}/cov.tif", 2, "--k", {"cov.tif"}},
+  {"CoverageUnknownModel", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --model foo --out {dir}/cov.tif", 1, "foo", {"cov.tif"}},
+  {"CoverageFrequencyOutOfRange", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --freq-ghz 0 --out {dir}/cov.tif", 2, "frequency 0 GHz", {"cov.tif"}},
+  {"CoverageUngeoreferencedTerrain", "coverage --terrain {dir}/nogeo.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nogeo\\.tif", {"cov.tif"}},
+  // ---- scenarios
+  {"ScenarioMissing", "scenario show {dir}/nope.toml", 2, "nope", {}},
+  {"ScenarioSyntaxError", "scenario show {dir}/syntax.toml", 2, "syntax\\.toml", {}},
+  {"ScenarioUnknownKey", "scenario show {dir}/unknown_key.toml", 2, "bogus_speed.*unknown_key\\.toml|unknown_key\\.toml.*bogus_speed", {}},
+  {"ScenarioNaN", "scenario show {dir}/nan.toml", 2, "min_agl_m", {}},
+  {"ScenarioInfinity", "scenario show {dir}/inf.toml", 2, "freq_ghz", {}},
+  {"ScenarioAltitudesInverted", "scenario show {dir}/inverted.toml", 2, "agl", {}},
+  {"ScenarioRegionOutsideTerrain", "scenario users --scenario {dir}/outside.toml --out {dir}/users.csv", 2, "outside|region", {"users.csv"}},
+  {"ScenarioUsersOnWater", "scenario users --scenario {dir}/water.toml --out {dir}/users.csv", 2, "land|water", {"users.csv"}},
+  // ---- CS-FUB caches
+  {"CsfubCacheMissing", "csfub run --scenario {dir}/ok.toml --cache {dir}/nope.csfub --steps 5 --out {dir}/run.csv", 2, "nope\\.csfub", {"run.csv"}},
+  {"CsfubCacheTruncated", "csfub run --scenario {dir}/ok.toml --cache {dir}/truncated.csfub --steps 5 --out {dir}/run.csv", 2, "truncated\\.csfub", {"run.csv"}, true},
+  {"CsfubCacheNotACache", "csfub run --scenario {dir}/ok.toml --cache {dir}/flat.tif --steps 5 --out {dir}/run.csv", 2, "flat\\.tif", {"run.csv"}},
+  {"CsfubCacheForeignScenario", "csfub run --scenario {dir}/other.toml --cache {dir}/ok.csfub --steps 5 --out {dir}/run.csv", 2, "ok\\.csfub.*(scenario|match)", {"run.csv"}, true},
+  {"CsfubStepsBeyondEpisode", "csfub run --scenario {dir}/ok.toml --steps 100000 --out {dir}/run.csv", 2, "steps", {"run.csv"}},
+};
+// clang-format on
+
+// A disk that fills mid-write: the file-size limit (ulimit -f, with SIGXFSZ ignored so
+// write() fails with EFBIG) stands in for a full disk. The run must fail with exit 3,
+// one error line naming the file, and leave neither the output nor a temporary file.
+void expect_disk_full_failure(const std::string& args, int limit_blocks, const std::string& pattern) {
+  TempDir dir;
+  const std::string cmd = "sh -c 'trap \"\" XFSZ; ulimit -f " + std::to_string(limit_blocks) + "; exec \"" +
+                          std::string(SKYRELAY_BINARY_PATH) + "\" --no-progress " + substitute(args, dir.path()) +
+                          "' 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) output.append(buf, n);
+  const int status = ::pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status)) << output;
+  EXPECT_EQ(WEXITSTATUS(status), 3) << output;
+  EXPECT_TRUE(std::regex_search(output, std::regex(pattern, std::regex::icase))) << output;
+  EXPECT_TRUE(list_dir(dir.path()).empty()) << "left behind: " << output;
+}
+
+TEST(DiskFull, GeoTiffWriteFailsCleanly) {
+  expect_disk_full_failure("terrain synth --cols 512 --rows 512 --out {dir}/big.tif", 16,
+                           "big\\.tif: write failed");
+}
+
+TEST(DiskFull, PngWriteFailsCleanly) {
+  expect_disk_full_failure("terrain synth --cols 512 --rows 512 --png --out {dir}/big.tif", 64,
+                           "big\\.png: write failed");
+}
+
+INSTANTIATE_TEST_SUITE_P(Matrix, BadInputTest, ::testing::ValuesIn(kCases),
+                         [](const auto& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace skyrelay::test
