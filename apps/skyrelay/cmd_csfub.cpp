@@ -1,0 +1,187 @@
+// `skyrelay csfub ...`: precompute the CS-FUB cache of a scenario, run the bound over an
+// episode (cached or exact), and summarise the feasibility breakdown over many episodes.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "cli.h"
+#include "relay/csfub.h"
+#include "relay/csfub_output.h"
+#include "relay/mobility.h"
+#include "relay/scenario.h"
+#include "relay/simulator.h"
+
+namespace skyrelay::cli {
+namespace {
+namespace fs = std::filesystem;
+
+/// Options of `csfub precompute`.
+struct PrecomputeCommandOptions {
+  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string out;                      ///< cache file; empty = "<scenario name>.csfub"
+  bool resume = false;                  ///< continue an interrupted precompute
+};
+
+/// Options of `csfub run`.
+struct RunCommandOptions {
+  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::uint64_t seed = 1;               ///< user trajectory seed
+  int steps = -1;                       ///< steps to evaluate; -1 = the scenario's T
+  bool exact = false;                   ///< fresh rays to exact positions instead of the cache
+  std::string cache;                    ///< cache file; empty = compute it in memory
+  std::string out;                      ///< CSV output
+  std::string png;                      ///< optional figure
+  std::string geojson;                  ///< optional GeoJSON
+  CsfubFigureOptions figure;            ///< figure layout
+};
+
+/// Options of `csfub breakdown`.
+struct BreakdownCommandOptions {
+  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  int episodes = 20;                    ///< episodes (seeds first_seed .. first_seed + episodes - 1)
+  std::uint64_t first_seed = 1;         ///< seed of the first episode
+  std::string bs;                       ///< "E,N": override the base-station position
+  double start_radius_m = -1.0;         ///< override users.start_radius_m when >= 0
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::unique_ptr<RelayWorld> open_world(const Scenario& s) {
+  TerrainStack t = resolve_scenario_terrain(s, progress());
+  return std::make_unique<RelayWorld>(s, std::move(t));
+}
+
+std::string breakdown_text(const std::array<std::size_t, 3>& b) {
+  const double n = static_cast<double>(b[0] + b[1] + b[2]);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "full %.1f %%, partial %.1f %%, none %.1f %% of %zu steps", 100 * b[2] / n,
+                100 * b[1] / n, 100 * b[0] / n, b[0] + b[1] + b[2]);
+  return buf;
+}
+
+void add_precompute(CLI::App& parent) {
+  auto o = std::make_shared<PrecomputeCommandOptions>();
+  CLI::App* cmd = parent.add_subcommand(
+      "precompute", "Precompute the CS-FUB cache: BackhaulOK of every grid candidate and, per receiver cell, a "
+                    "bitset of the grid candidates whose access link reaches it (see docs/csfub.md)");
+  cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
+  cmd->add_option("--out", o->out, "Cache file (default: <scenario name>.csfub in the working directory)");
+  cmd->add_flag("--resume", o->resume, "Reuse the completed blocks of an interrupted run (<out>.partial)");
+  cmd->callback([o] {
+    const Scenario s = load_scenario(find_scenario_file(o->scenario));
+    const auto world = open_world(s);
+    CsfubPrecomputeOptions p;
+    p.out = o->out.empty() ? fs::path(s.name + ".csfub") : fs::path(o->out);
+    p.resume = o->resume;
+    const auto t0 = std::chrono::steady_clock::now();
+    const CsfubCache cache = CsfubCache::compute(*world, p, progress());
+    std::size_t bh = 0;
+    for (std::size_t i = 0; i < cache.grid().size(); ++i) bh += cache.backhaul_ok(i);
+    spdlog::info("csfub: {} candidates ({} with backhaul), {} receivers, {:.2f} s -> {}", cache.grid().size(), bh,
+                 cache.receivers(), seconds_since(t0), p.out.string());
+  });
+}
+
+void add_run(CLI::App& parent) {
+  auto o = std::make_shared<RunCommandOptions>();
+  CLI::App* cmd = parent.add_subcommand(
+      "run", "Evaluate N*(t), p* and the feasibility class for every step of one seeded episode; write a CSV "
+             "(t, N*, p*, class, user positions) and optionally the CS-FUB map PNG and a GeoJSON");
+  cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
+  cmd->add_option("--seed", o->seed, "User trajectory seed");
+  cmd->add_option("--steps", o->steps, "Steps to evaluate (-1: the scenario's uav.steps)");
+  cmd->add_flag("--exact", o->exact, "Exact mode: fresh rays to the users' exact positions and per-step candidates");
+  cmd->add_option("--cache", o->cache, "CS-FUB cache from 'csfub precompute' (default: compute it in memory)");
+  cmd->add_option("--out", o->out, "CSV output, one row per step")->required();
+  cmd->add_option("--png", o->png, "CS-FUB map figure (PNG)");
+  cmd->add_option("--geojson", o->geojson, "GeoJSON output: base station, user tracks, p*(t)");
+  cmd->add_option("--png-step", o->figure.step,
+                  "Step drawn in the figure (-1: the first partially feasible step, else step 0)");
+  cmd->add_option("--png-scale", o->figure.px_per_cell, "Figure pixels per region cell");
+  cmd->callback([o] {
+    const Scenario s = load_scenario(find_scenario_file(o->scenario));
+    if (o->steps < -1 || o->steps == 0) throw InputError("--steps: expected >= 1 (or -1 for the scenario's T)");
+    if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
+    const auto world = open_world(s);
+    const UserTrajectories users = generate_user_trajectories(s, world->terrain(), o->seed);
+    const int steps = o->steps < 0 ? s.uav.steps : o->steps;
+    if (steps > users.steps) throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " +
+                                              std::to_string(users.steps));
+    const auto t0 = std::chrono::steady_clock::now();
+    CsfubEpisode ep;
+    std::vector<std::uint8_t> backhaul;
+    if (o->exact) {
+      const ExactCsfub exact(*world);
+      ep = run_csfub_exact(exact, users, steps, progress());
+      for (std::size_t i = 0; i < exact.grid().size(); ++i) backhaul.push_back(exact.grid_backhaul_ok(i));
+    } else {
+      std::optional<CsfubCache> cache;
+      if (!o->cache.empty())
+        cache.emplace(CsfubCache::load(o->cache, *world));
+      else
+        cache.emplace(CsfubCache::compute(*world, {}, progress()));
+      const CachedCsfub cached(*world, *cache);
+      ep = run_csfub_cached(cached, users, steps, progress());
+      for (std::size_t i = 0; i < cache->grid().size(); ++i) backhaul.push_back(cache->backhaul_ok(i));
+    }
+    const double run_s = seconds_since(t0);
+    write_csfub_csv(ep, users, o->out);
+    if (!o->geojson.empty()) write_csfub_geojson(ep, *world, users, o->geojson);
+    if (!o->png.empty()) write_csfub_png(ep, *world, users, backhaul, o->figure, o->png);
+    spdlog::info("csfub: {} mode, seed {}: {} ({:.2f} s) -> {}", o->exact ? "exact" : "cached", o->seed,
+                 breakdown_text(ep.breakdown()), run_s, o->out);
+  });
+}
+
+void add_breakdown(CLI::App& parent) {
+  auto o = std::make_shared<BreakdownCommandOptions>();
+  CLI::App* cmd = parent.add_subcommand(
+      "breakdown", "Feasibility breakdown (full / partial / none) of the cached CS-FUB over several seeded "
+                   "episodes, per episode and in total");
+  cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
+  cmd->add_option("--episodes", o->episodes, "Number of episodes");
+  cmd->add_option("--seed", o->first_seed, "Seed of the first episode (then +1 per episode)");
+  cmd->add_option("--bs", o->bs, "Override the base-station position, 'E,N' in m (ITM)");
+  cmd->add_option("--start-radius", o->start_radius_m, "Override users.start_radius_m, m (negative: keep the scenario's)");
+  cmd->callback([o] {
+    Scenario s = load_scenario(find_scenario_file(o->scenario));
+    if (o->episodes < 1) throw InputError("--episodes: expected >= 1");
+    if (!o->bs.empty()) {
+      const auto [e, n] = parse_pair(o->bs, "--bs");
+      s.bs.e_m = e;
+      s.bs.n_m = n;
+    }
+    cli::require_finite(o->start_radius_m, "--start-radius");
+    if (o->start_radius_m >= 0) s.users.start_radius_m = o->start_radius_m;
+    const auto world = open_world(s);
+    const CsfubCache cache = CsfubCache::compute(*world, {}, progress());
+    const CachedCsfub cached(*world, cache);
+    std::array<std::size_t, 3> total{0, 0, 0};
+    for (int k = 0; k < o->episodes; ++k) {
+      const std::uint64_t seed = o->first_seed + static_cast<std::uint64_t>(k);
+      const UserTrajectories users = generate_user_trajectories(s, world->terrain(), seed);
+      const auto b = run_csfub_cached(cached, users).breakdown();
+      for (int i = 0; i < 3; ++i) total[i] += b[i];
+      std::printf("seed %llu: %s\n", static_cast<unsigned long long>(seed), breakdown_text(b).c_str());
+    }
+    std::printf("total (%d episodes, bs %.0f,%.0f): %s\n", o->episodes, s.bs.e_m, s.bs.n_m,
+                breakdown_text(total).c_str());
+  });
+}
+
+static CommandRegistrar reg(50, [](CLI::App& root) {
+  CLI::App* csfub = root.add_subcommand("csfub", "Candidate-set feasibility upper bound (CS-FUB): precompute, run, breakdown");
+  csfub->require_subcommand(1);
+  add_precompute(*csfub);
+  add_run(*csfub);
+  add_breakdown(*csfub);
+});
+
+}  // namespace
+}  // namespace skyrelay::cli

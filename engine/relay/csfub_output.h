@@ -1,0 +1,62 @@
+#pragma once
+// CS-FUB over an episode, and its outputs: per-step CSV, GeoJSON and the map figure
+// (the paper's Fig. 1: candidates, p*, served/unserved users, the access contour of p*).
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "core/progress.h"
+#include "relay/csfub.h"
+#include "relay/mobility.h"
+#include "relay/simulator.h"
+
+namespace skyrelay {
+
+/// N*(t) for t = 0..steps-1 of one episode.
+struct CsfubEpisode {
+  std::vector<CsfubResult> steps;
+  bool exact = false;
+  /// Steps per class, indexed by Feasibility (none, partial, full).
+  [[nodiscard]] std::array<std::size_t, 3> breakdown() const;
+};
+
+/// Evaluates the cached bound for `steps` steps (all of the trajectories when < 0).
+CsfubEpisode run_csfub_cached(const CachedCsfub& csfub, const UserTrajectories& users, int steps = -1,
+                              Progress* progress = nullptr);
+/// Evaluates the exact bound (fresh rays) for `steps` steps.
+CsfubEpisode run_csfub_exact(const ExactCsfub& csfub, const UserTrajectories& users, int steps = -1,
+                             Progress* progress = nullptr);
+
+/// CSV, one row per step: t, time_s, n_star, feasibility, candidate, p_e_m, p_n_m,
+/// p_agl_m, p_z_m (empty when N* = 0), then per user u{k}_e_m, u{k}_n_m, u{k}_served. Atomic.
+void write_csfub_csv(const CsfubEpisode& ep, const UserTrajectories& users, const std::filesystem::path& path);
+/// GeoJSON (WGS 84): the base station, one LineString per user, and p*(t) points with
+/// their t and N*. Atomic.
+void write_csfub_geojson(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
+                         const std::filesystem::path& path);
+
+/// Options of the CS-FUB map figure.
+struct CsfubFigureOptions {
+  /// Step to draw; < 0 = the first step with partial feasibility, else the first step.
+  int step = -1;
+  /// Pixels per region cell.
+  int px_per_cell = 14;
+  /// Draw every grid candidate site (coloured by its best level's backhaul).
+  bool draw_candidates = true;
+};
+
+/// Step that CsfubFigureOptions::step = -1 selects.
+int default_figure_step(const CsfubEpisode& ep);
+
+/// Draws the figure for one step: hillshaded terrain of the region, grid candidate sites
+/// (filled where some level has backhaul), the base station, p*, users served (green) and
+/// unserved (red), and the tau_a access contour of p* (compute_coverage from p*, traced
+/// with OpenCV), with a legend panel. Writes a PNG atomically.
+/// `grid_backhaul` holds BackhaulOK per grid candidate (1 = OK), or is empty.
+void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
+                     std::span<const std::uint8_t> grid_backhaul, const CsfubFigureOptions& options,
+                     const std::filesystem::path& path);
+
+}  // namespace skyrelay

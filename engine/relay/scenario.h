@@ -1,0 +1,203 @@
+#pragma once
+// A relay scenario: operating region, base station, users, UAV, link model, candidate
+// grid and terrain reference (DESIGN §3-§4). Every default lives in the structs below and
+// nowhere else; a scenario TOML file (assets/scenarios/*.toml) overrides them.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/geometry.h"
+#include "core/grid.h"
+#include "core/progress.h"
+#include "core/units.h"
+#include "coverage/link.h"
+#include "terrain/terrain_stack.h"
+
+namespace skyrelay {
+
+/// The operating region: an axis-aligned rectangle in the terrain CRS (EPSG:2157). Its
+/// edges must fall on the terrain's cell edges; users, the UAV and every candidate stay
+/// inside it.
+struct RegionConfig {
+  /// Easting of the region centre, m (ITM). Default: the Lough Derg scenario.
+  double centre_e_m = 583'200.0;
+  /// Northing of the region centre, m (ITM).
+  double centre_n_m = 688'800.0;
+  /// East-west extent, m (a multiple of the terrain cell size).
+  double width_m = 24'000.0;
+  /// North-south extent, m (a multiple of the terrain cell size).
+  double height_m = 24'000.0;
+};
+
+/// The ground base station that the UAV backhauls to.
+struct BaseStationConfig {
+  /// Easting of the mast, m (ITM). Must lie inside the region. The default stands on the
+  /// western flank of the Arra Mountains above Killaloe, at the region's south-west
+  /// corner: the ridge east of it shadows much of the region at low UAV altitudes, so
+  /// that backhaul, not only access, limits service (docs/csfub.md, "Base-station
+  /// placement").
+  double e_m = 572'200.0;
+  /// Northing of the mast, m (ITM).
+  double n_m = 677'800.0;
+  /// Antenna height above the terrain surface, m.
+  double mast_m = 20.0;
+  /// Transmit power, dBm.
+  double tx_power_dbm = 43.0;
+  /// Antenna gain, dBi (both ends of the backhaul use it as the transmit gain; the UAV's
+  /// receive gain is link.uav_gain_dbi).
+  double gain_dbi = 0.0;
+};
+
+/// Ground users and their mobility (random waypoint over land cells).
+struct UsersConfig {
+  /// Number of users U.
+  int count = 3;
+  /// Receiver height above the terrain surface, m.
+  double height_m = 1.5;
+  /// Walking/driving speed along the path, m/s.
+  double speed_mps = 10.0;
+  /// Pause at each waypoint, s.
+  double pause_s = 0.0;
+  /// Start spread, m: the users start at uniform land points within this distance of a
+  /// common random land point (a team dispatched together), then walk independently.
+  /// 0 = every user starts on its own uniformly random land cell of the region. The
+  /// default makes full service possible at the start of most episodes; see
+  /// docs/csfub.md, "Base-station placement".
+  double start_radius_m = 1'000.0;
+  /// Optional fixed start positions (ITM E, N), one per user; empty = random (above).
+  std::vector<Point2> start_itm;
+};
+
+/// UAV kinematics and episode length.
+struct UavConfig {
+  /// Displacement per action unit along E, m.
+  double step_e_m = 25.0;
+  /// Displacement per action unit along N, m.
+  double step_n_m = 25.0;
+  /// Displacement per action unit in altitude, m.
+  double step_z_m = 5.0;
+  /// Lowest altitude above the surface, m.
+  double min_agl_m = 30.0;
+  /// Highest altitude above the surface, m.
+  double max_agl_m = 300.0;
+  /// Episode length T, steps.
+  int steps = 600;
+  /// Time step, s.
+  double dt_s = 1.0;
+  /// Start position (ITM E, N); unset = the region centre.
+  std::optional<Point2> start_itm;
+  /// Start altitude above the surface, m.
+  double start_agl_m = 120.0;
+};
+
+/// Radio model and service thresholds (DESIGN §2).
+struct LinkConfig {
+  /// Obstruction model: "knife-edge", "deygout", "constant" or "rma-av".
+  std::string model = "knife-edge";
+  /// Effective Earth-radius factor k; inf means a flat Earth.
+  double k_factor = kStandardK;
+  /// Carrier frequency of both links, GHz.
+  double freq_ghz = 2.0;
+  /// UAV transmit power on the access link, dBm.
+  double access_tx_power_dbm = 23.0;
+  /// UAV antenna gain, dBi.
+  double uav_gain_dbi = 0.0;
+  /// User antenna gain, dBi.
+  double user_gain_dbi = 0.0;
+  /// Access threshold tau_a: a user is reachable at RSSI >= tau_a, dBm.
+  double tau_access_dbm = -90.0;
+  /// Backhaul threshold tau_b: the UAV is connected at RSSI >= tau_b, dBm.
+  double tau_backhaul_dbm = -90.0;
+  /// Excess loss of the "constant" obstruction model, dB.
+  double constant_nlos_db = 20.0;
+  /// Terrain profile spacing for diffraction, in cells (<= 0.5).
+  double profile_step_cells = 0.5;
+};
+
+/// The CS-FUB candidate set P_t.
+struct CandidateConfig {
+  /// Horizontal grid spacing, m: a whole multiple of the terrain cell size. Grid
+  /// candidates sit at the centres of every (spacing/cell)-th region cell.
+  double spacing_m = 400.0;
+  /// Altitude levels above the surface, m, each within the UAV altitude limits.
+  std::vector<double> altitudes_agl_m = {60.0, 120.0, 240.0};
+  /// Add, each step, points above every user, the users' centroid and the centre of
+  /// their minimum enclosing circle, at each level.
+  bool dynamic = true;
+};
+
+/// Where the terrain comes from.
+struct TerrainConfig {
+  /// A prepared terrain stack GeoTIFF (relative paths are relative to the scenario
+  /// file), or "auto" = prepare one from the data search path with the region's extent
+  /// plus `margin_m`.
+  std::string stack = "auto";
+  /// Margin added around the region when stack = "auto", m.
+  double margin_m = 4'000.0;
+};
+
+/// A complete scenario.
+struct Scenario {
+  /// Short name, used in outputs.
+  std::string name = "lough-derg";
+  RegionConfig region;
+  BaseStationConfig bs;
+  UsersConfig users;
+  UavConfig uav;
+  LinkConfig link;
+  CandidateConfig candidates;
+  TerrainConfig terrain;
+  /// File it was read from (empty for the built-in defaults); not serialised.
+  std::filesystem::path source_file;
+};
+
+/// Reads a scenario TOML file over the defaults. Throws InputError naming the file and
+/// the key for an unknown key, a wrong type, a non-finite or out-of-range value, or
+/// inverted altitude limits.
+Scenario load_scenario(const std::filesystem::path& path);
+/// Parses scenario TOML text; `origin` names it in error messages.
+Scenario parse_scenario(const std::string& toml_text, const std::string& origin);
+/// Checks the values that need no terrain (finite, positive, ordered). Throws InputError.
+void validate_scenario(const Scenario& s);
+/// The resolved scenario as TOML (every field, defaults included); parse_scenario of the
+/// result gives the same scenario.
+std::string scenario_to_toml(const Scenario& s);
+
+/// The region's cells on the terrain grid (cell size = terrain cell). Throws InputError
+/// if the region does not lie on the terrain's cell edges or leaves the terrain.
+GridSpec region_grid(const Scenario& s, const TerrainStack& terrain);
+/// Checks the scenario against its terrain: region inside the terrain and aligned to its
+/// cells, base station and UAV start inside the region, the region holds land, fixed
+/// user starts on land. Throws InputError naming the scenario file.
+void validate_scenario_on_terrain(const Scenario& s, const TerrainStack& terrain);
+
+/// Loads or prepares the scenario's terrain (see TerrainConfig) and validates the
+/// scenario on it. Throws InputError.
+TerrainStack resolve_scenario_terrain(const Scenario& s, Progress* progress = nullptr);
+
+/// Text that identifies everything a CS-FUB cache depends on (region, base station,
+/// user height, link model, thresholds, candidate grid), canonical and stable.
+std::string csfub_cache_key_text(const Scenario& s);
+
+/// Radio settings derived from the scenario.
+ObstructionModel scenario_obstruction_model(const Scenario& s);
+LinkModel access_link_model(const Scenario& s);
+LinkModel backhaul_link_model(const Scenario& s);
+LinkBudget access_budget(const Scenario& s);
+LinkBudget backhaul_budget(const Scenario& s);
+
+/// Free-space range bound, m: the 3-D distance beyond which FSPL alone exceeds
+/// `budget_db` (= P_tx + gains - threshold - known losses) at `freq_ghz`. Every other
+/// loss of the model is >= 0, so no link longer than this can reach the threshold.
+double free_space_range_m(double budget_db, double freq_ghz);
+
+}  // namespace skyrelay
+
+namespace skyrelay {
+/// Resolves a scenario argument: an existing file as given, else a built-in name
+/// ("lough-derg" -> assets/scenarios/lough-derg.toml) searched under the working
+/// directory and the source tree above the running executable. InputError listing the
+/// places tried otherwise.
+std::filesystem::path find_scenario_file(const std::string& name_or_path);
+}  // namespace skyrelay

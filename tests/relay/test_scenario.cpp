@@ -1,0 +1,127 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "relay/scenario.h"
+#include "relay_fixtures.h"
+
+namespace skyrelay {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string error_of(const std::string& toml) {
+  try {
+    (void)parse_scenario(toml, "x.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scenario, EmptyFileGivesTheDocumentedDefaults) {
+  const Scenario s = parse_scenario("", "empty.toml");
+  const Scenario d;
+  EXPECT_EQ(scenario_to_toml(s), scenario_to_toml(d));
+  EXPECT_EQ(s.users.count, 3);
+  EXPECT_DOUBLE_EQ(s.bs.mast_m, 20.0);
+  EXPECT_DOUBLE_EQ(s.bs.tx_power_dbm, 43.0);
+  EXPECT_EQ(s.candidates.altitudes_agl_m, (std::vector<double>{60, 120, 240}));
+  EXPECT_EQ(s.uav.steps, 600);
+}
+
+TEST(Scenario, FileOverridesDefaults) {
+  const Scenario s = parse_scenario(
+      "name = \"t\"\n[users]\ncount = 5\nstart_itm = [[1,2],[3,4],[5,6],[7,8],[9,10]]\n[link]\nk_factor = inf\n"
+      "[uav]\nstart_itm = [10.5, 20]\n",
+      "t.toml");
+  EXPECT_EQ(s.users.count, 5);
+  ASSERT_EQ(s.users.start_itm.size(), 5u);
+  EXPECT_DOUBLE_EQ(s.users.start_itm[4].n_m, 10.0);
+  EXPECT_TRUE(std::isinf(s.link.k_factor));
+  ASSERT_TRUE(s.uav.start_itm.has_value());
+  EXPECT_DOUBLE_EQ(s.uav.start_itm->e_m, 10.5);
+}
+
+TEST(Scenario, ToTomlRoundTrips) {
+  Scenario a = parse_scenario("[users]\nstart_itm = [[1.25,2],[3,4],[5,6]]\n[uav]\nstart_itm=[1,2]\n", "a.toml");
+  const std::string text = scenario_to_toml(a);
+  const Scenario b = parse_scenario(text, "b.toml");
+  EXPECT_EQ(scenario_to_toml(b), text);
+}
+
+TEST(Scenario, UnknownKeyNamesKeyAndFile) {
+  EXPECT_THAT(error_of("[users]\nspeeed_mps = 3\n"), HasSubstr("x.toml: unknown key 'users.speeed_mps'"));
+  EXPECT_THAT(error_of("colour = 1\n"), HasSubstr("unknown key 'colour'"));
+  EXPECT_THAT(error_of("[radio]\nx = 1\n"), HasSubstr("unknown key 'radio'"));
+}
+
+TEST(Scenario, RejectsNonFiniteAndWrongTypes) {
+  EXPECT_THAT(error_of("[bs]\ne_m = nan\n"), HasSubstr("'bs.e_m': expected a finite number"));
+  EXPECT_THAT(error_of("[uav]\nmax_agl_m = inf\n"), HasSubstr("'uav.max_agl_m'"));
+  EXPECT_THAT(error_of("[users]\ncount = \"three\"\n"), HasSubstr("'users.count': expected an integer"));
+  EXPECT_THAT(error_of("[candidates]\naltitudes_agl_m = [60, nan]\n"), HasSubstr("finite"));
+  EXPECT_THAT(error_of("[region\n"), HasSubstr("x.toml:1"));
+}
+
+TEST(Scenario, RejectsInvertedAltitudeLimitsAndBadValues) {
+  EXPECT_THAT(error_of("[uav]\nmin_agl_m = 200\nmax_agl_m = 100\n"), HasSubstr("altitude limits inverted"));
+  EXPECT_THAT(error_of("[candidates]\naltitudes_agl_m = [20]\n"), HasSubstr("outside the UAV altitude limits"));
+  EXPECT_THAT(error_of("[users]\ncount = 0\n"), HasSubstr("users.count"));
+  EXPECT_THAT(error_of("[users]\nstart_itm = [[1,2]]\n"), HasSubstr("one [E, N] per user"));
+  EXPECT_THAT(error_of("[link]\nmodel = \"magic\"\n"), HasSubstr("link.model"));
+}
+
+TEST(Scenario, ShippedScenariosParse) {
+  for (const char* name : {"lough-derg", "wicklow"}) {
+    const auto path = test::source_dir() / "assets" / "scenarios" / (std::string(name) + ".toml");
+    const Scenario s = load_scenario(path);
+    EXPECT_EQ(s.name, name);
+    EXPECT_EQ(find_scenario_file(path.string()), path);
+  }
+  const Scenario ld = load_scenario(test::source_dir() / "assets" / "scenarios" / "lough-derg.toml");
+  EXPECT_DOUBLE_EQ(ld.region.centre_e_m, 583200.0);
+  EXPECT_DOUBLE_EQ(ld.region.width_m, 24000.0);
+}
+
+TEST(Scenario, RegionGridAndTerrainChecks) {
+  const TerrainStack t = test::flat_terrain(20, 20);
+  Scenario s = test::scenario_on(t, 2);
+  const GridSpec g = region_grid(s, t);
+  EXPECT_EQ(g.cols, 16);
+  EXPECT_EQ(g.rows, 16);
+  EXPECT_DOUBLE_EQ(g.west_m, t.grid.west_m + 800);
+  EXPECT_NO_THROW(validate_scenario_on_terrain(s, t));
+
+  Scenario outside = s;
+  outside.region.centre_e_m += 2000;  // 5 cells east: leaves the terrain
+  EXPECT_THROW(validate_scenario_on_terrain(outside, t), InputError);
+  Scenario misaligned = s;
+  misaligned.region.centre_e_m += 100;
+  EXPECT_THROW(validate_scenario_on_terrain(misaligned, t), InputError);
+  Scenario bs_out = s;
+  bs_out.bs.e_m = t.grid.west_m + 10;
+  EXPECT_THROW(validate_scenario_on_terrain(bs_out, t), InputError);
+  Scenario spacing = s;
+  spacing.candidates.spacing_m = 500;
+  EXPECT_THROW(validate_scenario_on_terrain(spacing, t), InputError);
+
+  const TerrainStack water = test::flat_terrain(20, 20, 0.0, LandClass::kWater);
+  EXPECT_THROW(validate_scenario_on_terrain(s, water), InputError);
+
+  TerrainStack lake = t;
+  lake.landcover[lake.grid.index(5, 5)] = static_cast<std::uint8_t>(LandClass::kWater);
+  Scenario on_water = s;
+  on_water.users.start_itm.assign(3, lake.grid.itm_from_cell(5, 5));
+  EXPECT_THROW(validate_scenario_on_terrain(on_water, lake), InputError);
+}
+
+TEST(Scenario, FreeSpaceRangeInvertsFspl) {
+  // 113 dB at 2 GHz: 20 log10(4 pi d f / c) = 113  =>  d = 5.33 km.
+  const double d = free_space_range_m(113.0, 2.0);
+  EXPECT_NEAR(20 * std::log10(4 * kPi * d * 2e9 / kSpeedOfLight_mps), 113.0, 1e-9);
+  EXPECT_NEAR(d, 5330.0, 5.0);
+}
+
+}  // namespace
+}  // namespace skyrelay
