@@ -3,8 +3,8 @@
 add_library(skyrelay_warnings INTERFACE)
 add_library(skyrelay::warnings ALIAS skyrelay_warnings)
 target_compile_options(skyrelay_warnings INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor
-                                 -Wno-missing-field-initializers>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wnon-virtual-dtor -Wno-missing-field-initializers>
+  $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 
 add_library(skyrelay_optimize INTERFACE)
 add_library(skyrelay::optimize ALIAS skyrelay_optimize)

@@ -51,6 +51,11 @@ class TerminalProgress : public Progress {
 /// Global progress sink chosen by --quiet/--no-progress; may be null.
 Progress* progress();
 
+/// Seconds of wall time since t0.
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 /// Throws InputError unless v is finite: "<what>: expected a finite number, got nan".
 void require_finite(double v, const std::string& what);
 /// Parses "A,B" into two finite doubles; throws InputError naming `what` otherwise.

@@ -33,13 +33,9 @@ struct DemoOptions {
   std::string scenario = "lough-derg";    ///< scenario file or built-in name
   std::optional<std::string> data_dir;    ///< data folder (default: the search path)
   std::uint64_t seed = 1;                 ///< user trajectory seed of the episode
-  double uav_agl_m = 120.0;               ///< UAV height of the coverage raster, m above ground
+  double uav_agl_m = CoverageOptions{}.tx_agl_m;  ///< UAV height of the coverage raster, m above ground
   bool synthetic = false;                 ///< force the synthetic terrain
 };
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Real terrain stack (cached), or nullopt when no data folder is found.
 std::optional<TerrainStack> real_terrain(const DemoOptions& o, const fs::path& tif) {

@@ -43,9 +43,6 @@ void parse_extent(const std::string& text, PrepareOptions& o) {
   o.west_m = v[0], o.south_m = v[1], o.east_m = v[2], o.north_m = v[3];
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void add_prepare(CLI::App& terrain) {
   struct State {

@@ -2,6 +2,7 @@
 // Exit codes: 0 ok, 1 usage, 2 bad input or data, 3 run failure (README.md, ERRORS.md).
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
 
 #include <cstdlib>
 #include <exception>
@@ -33,13 +34,17 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.option_defaults()->always_capture_default();
   bool verbose = false, quiet = false, no_progress = false;
+  int threads = 0;
   app.add_flag("-v,--verbose", verbose, "Log debug messages");
   app.add_flag("-q,--quiet", quiet, "Log warnings and errors only; no progress bar");
   app.add_flag("--no-progress", no_progress, "Do not draw progress bars");
+  app.add_option("--threads", threads, "Worker threads for parallel work (0: one per core)")
+      ->check(CLI::NonNegativeNumber);
   // Logging and progress must be set before subcommand callbacks run, so the global
   // flags are read from argv directly; CLI11 still validates and documents them.
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
+    if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[i + 1]);
     verbose |= (a == "-v" || a == "--verbose");
     quiet |= (a == "-q" || a == "--quiet");
     no_progress |= (a == "--no-progress");
@@ -49,6 +54,10 @@ int main(int argc, char** argv) {
   cli::g_progress = (quiet || no_progress) ? nullptr : &bar;
 
   ensure_gdal_ready();
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                         static_cast<std::size_t>(threads));
 
   cli::add_registered_commands(app);
 

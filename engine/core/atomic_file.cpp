@@ -103,8 +103,11 @@ void write_file_atomic(const fs::path& path, const void* data, std::size_t bytes
     p += n;
     left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw RunError(path.string() + ": write failed: " + std::strerror(errno));
+  const int sync_rc = ::fsync(fd);
+  const int sync_errno = errno;
+  const int close_rc = ::close(fd);  // always close, even when fsync failed
+  if (sync_rc != 0 || close_rc != 0)
+    throw RunError(path.string() + ": write failed: " + std::strerror(sync_rc != 0 ? sync_errno : errno));
   out.commit();
 }
 

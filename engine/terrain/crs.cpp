@@ -40,7 +40,15 @@ Wgs84Transform::Wgs84Transform(const std::string& crs_definition) : impl_(std::m
   impl_->init("the terrain CRS");
 }
 
+Wgs84Transform Wgs84Transform::for_stack(const TerrainStack& stack) {
+  if (!stack.crs_wkt.empty()) return Wgs84Transform(stack.crs_wkt);
+  if (stack.epsg > 0) return Wgs84Transform(stack.epsg);
+  throw InputError("terrain stack has no CRS: cannot place a WGS 84 point on it");
+}
+
 Wgs84Transform::~Wgs84Transform() = default;
+Wgs84Transform::Wgs84Transform(Wgs84Transform&&) noexcept = default;
+Wgs84Transform& Wgs84Transform::operator=(Wgs84Transform&&) noexcept = default;
 
 Point2 Wgs84Transform::forward(double lon_deg, double lat_deg) const {
   if (!std::isfinite(lon_deg) || !std::isfinite(lat_deg) || std::abs(lat_deg) > 90.0) {
@@ -72,10 +80,10 @@ Point2 itm_from_wgs84(double lon_deg, double lat_deg) {
   return t.forward(lon_deg, lat_deg);
 }
 
+Wgs84Transform wgs84_transform_for(const TerrainStack& stack) { return Wgs84Transform::for_stack(stack); }
+
 Point2 stack_from_wgs84(const TerrainStack& stack, double lon_deg, double lat_deg) {
-  if (!stack.crs_wkt.empty()) return Wgs84Transform(stack.crs_wkt).forward(lon_deg, lat_deg);
-  if (stack.epsg > 0) return Wgs84Transform(stack.epsg).forward(lon_deg, lat_deg);
-  throw InputError("terrain stack has no CRS: cannot place a WGS 84 point on it");
+  return Wgs84Transform::for_stack(stack).forward(lon_deg, lat_deg);
 }
 
 }  // namespace skyrelay

@@ -18,9 +18,15 @@ class Wgs84Transform {
   explicit Wgs84Transform(int epsg);
   /// Target CRS from WKT (or any string OGRSpatialReference::SetFromUserInput accepts).
   explicit Wgs84Transform(const std::string& crs_definition);
+  /// Target CRS of a terrain stack: its WKT, or its EPSG code when the WKT is empty.
+  /// Throws InputError if the stack has neither or PROJ cannot use it.
+  [[nodiscard]] static Wgs84Transform for_stack(const TerrainStack& stack);
   ~Wgs84Transform();
   Wgs84Transform(const Wgs84Transform&) = delete;
   Wgs84Transform& operator=(const Wgs84Transform&) = delete;
+  /// Movable (a moved-from transform may only be assigned to or destroyed).
+  Wgs84Transform(Wgs84Transform&&) noexcept;
+  Wgs84Transform& operator=(Wgs84Transform&&) noexcept;
 
   /// Easting/northing (m) of a WGS 84 point. Throws InputError for non-finite input,
   /// latitude outside [-90, 90], or a point PROJ cannot transform.
@@ -35,6 +41,9 @@ class Wgs84Transform {
 
 /// Irish Transverse Mercator (EPSG:2157) easting/northing of a WGS 84 point.
 Point2 itm_from_wgs84(double lon_deg, double lat_deg);
+
+/// The transform from WGS 84 to the CRS of `stack` (same as Wgs84Transform::for_stack).
+[[nodiscard]] Wgs84Transform wgs84_transform_for(const TerrainStack& stack);
 
 /// A WGS 84 point in the CRS of `stack` (its WKT, or its EPSG code when the WKT is
 /// empty). Builds a transform per call: use Wgs84Transform for many points.

@@ -2,6 +2,7 @@
 
 #include <cpl_error.h>
 
+#include <cstdlib>
 #include <system_error>
 
 #include "core/error.h"
@@ -22,6 +23,72 @@ std::string last_error_line() {
   return msg.empty() ? std::string("unknown GDAL error") : msg;
 }
 
+namespace {
+
+/// Collects the warnings and errors GDAL raises while a scope is active (thread-local
+/// handler stack), so that open_raster() can tell a truncated file from a plain one.
+/// Messages that only a failed read produces (libtiff's "IO error during reading of
+/// <tag>", "Read error on strip", ...); benign open-time warnings never match.
+bool reports_io_failure(const std::string& m) {
+  for (const char* s : {"IO error", "I/O error", "Read error", "read error", "truncated", "Truncated", "short read"})
+    if (m.find(s) != std::string::npos) return true;
+  return false;
+}
+
+class ErrorCollector {
+ public:
+  ErrorCollector() { CPLPushErrorHandlerEx(&ErrorCollector::handle, this); }
+  ~ErrorCollector() { CPLPopErrorHandler(); }
+  ErrorCollector(const ErrorCollector&) = delete;
+  ErrorCollector& operator=(const ErrorCollector&) = delete;
+  /// The first message that reports an I/O failure (a short read), or "".
+  [[nodiscard]] const std::string& io_error() const { return io_error_; }
+
+ private:
+  static void CPL_STDCALL handle(CPLErr cls, CPLErrorNum num, const char* msg) {
+    auto* self = static_cast<ErrorCollector*>(CPLGetErrorHandlerUserData());
+    if (!self || !msg || cls == CE_None || cls == CE_Debug) return;
+    const std::string m = one_line(msg);
+    if (self->io_error_.empty() && (num == CPLE_FileIO || reports_io_failure(m))) self->io_error_ = m;
+  }
+  std::string io_error_;
+};
+
+}  // namespace
+
+bool looks_like_short_read(const std::string& gdal_message) {
+  if (reports_io_failure(gdal_message)) return true;
+  for (const char* s : {"IReadBlock failed", "TIFFReadEncoded", "TIFFReadRaw", "Cannot read", "end of file"})
+    if (gdal_message.find(s) != std::string::npos) return true;
+  return false;
+}
+
+std::string truncated_block_extent(GDALDataset& ds, std::uintmax_t file_size) {
+  constexpr long long kMaxBlocksChecked = 1'000'000;
+  long long checked = 0;
+  for (int b = 1; b <= ds.GetRasterCount(); ++b) {
+    GDALRasterBand* band = ds.GetRasterBand(b);
+    int bx = 0, by = 0;
+    band->GetBlockSize(&bx, &by);
+    if (bx <= 0 || by <= 0) return "";
+    const int nx = (ds.GetRasterXSize() + bx - 1) / bx, ny = (ds.GetRasterYSize() + by - 1) / by;
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        if (++checked > kMaxBlocksChecked) return "";
+        const std::string suffix = std::to_string(x) + "_" + std::to_string(y);
+        const char* off = band->GetMetadataItem(("BLOCK_OFFSET_" + suffix).c_str(), "TIFF");
+        const char* len = band->GetMetadataItem(("BLOCK_SIZE_" + suffix).c_str(), "TIFF");
+        if (!off || !len) continue;  // sparse block (no data stored) or not a TIFF
+        const unsigned long long end = std::strtoull(off, nullptr, 10) + std::strtoull(len, nullptr, 10);
+        if (std::strtoull(off, nullptr, 10) > 0 && end > file_size)
+          return "file is " + std::to_string(file_size) + " bytes, but block " + std::to_string(x) + "," +
+                 std::to_string(y) + " of band " +
+                 std::to_string(b) + " ends at byte " + std::to_string(end);
+      }
+  }
+  return "";
+}
+
 DatasetPtr open_raster(const fs::path& path, bool require_georef) {
   ensure_gdal_ready();
   std::error_code ec;
@@ -30,9 +97,28 @@ DatasetPtr open_raster(const fs::path& path, bool require_georef) {
   if (!vsi && fs::is_directory(path, ec))
     throw InputError(path.string() + ": is a directory, expected a raster file");
   CPLErrorReset();
-  GDALDatasetH h = GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr);
-  if (!h) throw InputError(path.string() + ": not a readable raster (" + last_error_line() + ")");
+  GDALDatasetH h = nullptr;
+  std::string io_error;
+  {
+    ErrorCollector errors;
+    h = GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr);
+    io_error = errors.io_error();
+  }
+  if (!h) {
+    if (!io_error.empty()) throw InputError(path.string() + ": truncated or corrupt raster (" + io_error + ")");
+    throw InputError(path.string() + ": not a readable raster (" + last_error_line() + ")");
+  }
   DatasetPtr ds(GDALDataset::FromHandle(h));
+  // A file cut short opens with its tags (geotransform, CRS, metadata) silently dropped:
+  // report that, not the missing georeferencing it leads to.
+  if (!io_error.empty()) throw InputError(path.string() + ": truncated or corrupt raster (" + io_error + ")");
+  if (!vsi && ds->GetDriver() && std::string(ds->GetDriver()->GetDescription()) == "GTiff") {
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (!ec) {
+      if (const std::string why = truncated_block_extent(*ds, size); !why.empty())
+        throw InputError(path.string() + ": truncated or corrupt raster (" + why + ")");
+    }
+  }
   if (ds->GetRasterCount() < 1) throw InputError(path.string() + ": has no raster bands");
   if (require_georef) {
     double gt[6];
@@ -61,7 +147,8 @@ std::vector<float> read_band_f32(GDALDataset& ds, int band, const std::string& w
   const CPLErr err = ds.GetRasterBand(band)->RasterIO(GF_Read, 0, 0, cols, rows, v.data(), cols, rows,
                                                       GDT_Float32, 0, 0, nullptr);
   if (err != CE_None)
-    throw InputError(what + ": cannot read band " + std::to_string(band) + " (" + last_error_line() + ")");
+    throw InputError(what + ": cannot read pixels of band " + std::to_string(band) + " (truncated or corrupt?): " +
+                     last_error_line());
   return v;
 }
 

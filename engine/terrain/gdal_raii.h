@@ -6,6 +6,7 @@
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -42,13 +43,23 @@ class StringList {
 std::string last_error_line();
 
 /// Opens a raster read-only. Throws InputError "<file>: <why>" if the file is missing,
-/// not a readable raster, or (when require_georef) lacks a geotransform or CRS.
+/// not a readable raster, truncated or corrupt (GDAL hit a short read while opening it,
+/// or a GeoTIFF block lies past the end of the file), or (when require_georef) lacks a
+/// geotransform or CRS.
 DatasetPtr open_raster(const std::filesystem::path& path, bool require_georef);
 
 /// Creates an in-memory (MEM driver) dataset.
 DatasetPtr create_mem(int cols, int rows, int bands, GDALDataType type);
 
-/// Reads one whole band as float32; throws InputError naming `what` on failure.
+/// For a GeoTIFF: "" if every stored block of every band lies inside a file of
+/// `file_size` bytes, else a one-line account of the first block past its end.
+std::string truncated_block_extent(GDALDataset& ds, std::uintmax_t file_size);
+
+/// Whether a GDAL message reports a failed or short read (I/O error, TIFF read failure).
+bool looks_like_short_read(const std::string& gdal_message);
+
+/// Reads one whole band as float32; throws InputError "<what>: cannot read pixels of
+/// band N (truncated or corrupt?): <GDAL message>" on failure (`what` names the file).
 std::vector<float> read_band_f32(GDALDataset& ds, int band, const std::string& what);
 
 /// One line of text: newlines and tabs become spaces.

@@ -1,13 +1,16 @@
 #include "terrain/prepare.h"
 
 #include <gdal_utils.h>
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <set>
+#include <fstream>
 #include <sstream>
 #include <system_error>
 
@@ -40,6 +43,20 @@ constexpr KnownSource kKnownSources[] = {
      "\xC2\xA9 European Union, Copernicus Land Monitoring Service 2018, European Environment Agency (EEA)"},
     {kDefaultLandmask, "GSHHG 2.3.7 full resolution (Wessel & Smith; Debian gmt-gshhg-full), LGPL-3+"},
 };
+
+/// Owners of the option blocks of GDAL's utility functions (freed on every path).
+struct WarpOptionsFree {
+  void operator()(GDALWarpAppOptions* o) const noexcept { GDALWarpAppOptionsFree(o); }
+};
+struct TranslateOptionsFree {
+  void operator()(GDALTranslateOptions* o) const noexcept { GDALTranslateOptionsFree(o); }
+};
+struct VrtOptionsFree {
+  void operator()(GDALBuildVRTOptions* o) const noexcept { GDALBuildVRTOptionsFree(o); }
+};
+using WarpOptionsPtr = std::unique_ptr<GDALWarpAppOptions, WarpOptionsFree>;
+using TranslateOptionsPtr = std::unique_ptr<GDALTranslateOptions, TranslateOptionsFree>;
+using VrtOptionsPtr = std::unique_ptr<GDALBuildVRTOptions, VrtOptionsFree>;
 
 std::string fmt_num(double v) {
   std::ostringstream os;
@@ -120,11 +137,12 @@ gdal::DatasetPtr open_dem(const fs::path& path) {
   for (const auto& f : files) names.push_back(f.string());
   std::vector<const char*> cnames;
   for (const auto& n : names) cnames.push_back(n.c_str());
-  GDALBuildVRTOptions* opts = GDALBuildVRTOptionsNew(nullptr, nullptr);
+  const VrtOptionsPtr opts(GDALBuildVRTOptionsNew(nullptr, nullptr));
+  if (!opts) throw RunError("GDALBuildVRT options rejected: " + gdal::last_error_line());
   int usage_error = 0;
   CPLErrorReset();
-  GDALDatasetH vrt = GDALBuildVRT("", static_cast<int>(cnames.size()), nullptr, cnames.data(), opts, &usage_error);
-  GDALBuildVRTOptionsFree(opts);
+  GDALDatasetH vrt =
+      GDALBuildVRT("", static_cast<int>(cnames.size()), nullptr, cnames.data(), opts.get(), &usage_error);
   if (!vrt) throw InputError(path.string() + ": cannot mosaic the tiles (" + gdal::last_error_line() + ")");
   return gdal::DatasetPtr(GDALDataset::FromHandle(vrt));
 }
@@ -185,24 +203,28 @@ std::vector<float> warp_to_grid(GDALDataset& src, const std::string& name, const
   gdal::StringList args;
   args.add("-r").add(method).add("-et").add("0").add("-dstnodata").add("nan").add("-wo").add("INIT_DEST=NO_DATA")
       .add("-wo").add("NUM_THREADS=2").add("-wm").add("256");
-  GDALWarpAppOptions* opts = GDALWarpAppOptionsNew(args.get(), nullptr);
+  const WarpOptionsPtr opts(GDALWarpAppOptionsNew(args.get(), nullptr));
   if (!opts) throw RunError("GDALWarp options rejected: " + gdal::last_error_line());
   GDALDatasetH src_h = GDALDataset::ToHandle(&src);
   gdal::DatasetPtr band1;  // a one-band VRT view of a multi-band source
   if (src.GetRasterCount() > 1) {
     gdal::StringList targs;
     targs.add("-of").add("VRT").add("-b").add("1");
-    GDALTranslateOptions* topts = GDALTranslateOptionsNew(targs.get(), nullptr);
-    band1.reset(GDALDataset::FromHandle(GDALTranslate("", src_h, topts, nullptr)));
-    GDALTranslateOptionsFree(topts);
+    const TranslateOptionsPtr topts(GDALTranslateOptionsNew(targs.get(), nullptr));
+    if (!topts) throw RunError("GDALTranslate options rejected: " + gdal::last_error_line());
+    band1.reset(GDALDataset::FromHandle(GDALTranslate("", src_h, topts.get(), nullptr)));
     if (!band1) throw InputError(name + ": cannot select band 1 (" + gdal::last_error_line() + ")");
     src_h = GDALDataset::ToHandle(band1.get());
   }
   int usage_error = 0;
   CPLErrorReset();
-  GDALDatasetH out = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, opts, &usage_error);
-  GDALWarpAppOptionsFree(opts);
-  if (!out) throw InputError(name + ": cannot warp onto the target grid (" + gdal::last_error_line() + ")");
+  GDALDatasetH out = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, opts.get(), &usage_error);
+  if (!out) {
+    const std::string why = gdal::last_error_line();
+    if (gdal::looks_like_short_read(why))
+      throw InputError(name + ": cannot read pixels (truncated or corrupt?): " + why);
+    throw InputError(name + ": cannot warp onto the target grid (" + why + ")");
+  }
   return gdal::read_band_f32(*dst, 1, name);
 }
 
@@ -465,7 +487,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   for (std::size_t k = 0; k < dems.size(); ++k) {
     const auto& d = dems[k];
     const std::string p = "SKYRELAY_DEM_" + std::to_string(k) + "_";
-    md[p + "PATH"] = d.input->path.string();
+    md[p + "FILE"] = d.input->path.filename().string();
     md[p + "SHA256"] = d.input->sha256;
     md[p + "RESAMPLING"] = d.method;
     md[p + "NATIVE_CELL_M"] = fmt_num(std::round(d.native.dx_m)) + " x " + fmt_num(std::round(d.native.dy_m));
@@ -482,11 +504,13 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     }
   }
   if (!resolution_note.empty()) md["SKYRELAY_RESOLUTION_NOTE"] = resolution_note;
-  md["SKYRELAY_LANDCOVER_SOURCE"] = lc_input->path.string();
+  // File names only (with content hashes): the cache key ignores where the inputs live,
+  // so the metadata must too, or the same data at another path would give other bytes.
+  md["SKYRELAY_LANDCOVER_FILE"] = lc_input->path.filename().string();
   md["SKYRELAY_LANDCOVER_SHA256"] = lc_input->sha256;
-  md["SKYRELAY_LANDMASK_SOURCE"] = mask_input->path.string();
+  md["SKYRELAY_LANDMASK_FILE"] = mask_input->path.filename().string();
   md["SKYRELAY_LANDMASK_SHA256"] = mask_input->sha256;
-  md["SKYRELAY_CLASS_TABLE"] = table_input->path.string();
+  md["SKYRELAY_CLASS_TABLE_FILE"] = table_input->path.filename().string();
   md["SKYRELAY_CLASS_TABLE_SHA256"] = table_input->sha256;
   std::vector<std::string> attributions;
   for (const auto& in : plan.inputs)
@@ -504,6 +528,42 @@ void write_terrain_products(const TerrainStack& stack, const fs::path& tif_path)
   write_terrain_stack(stack, tif_path);
 }
 
+namespace {
+
+/// The SKYRELAY_CACHE_KEY recorded in a terrain JSON summary, or "" if the file is
+/// missing, unreadable or not such a summary.
+std::string json_cache_key(const fs::path& json_path) {
+  std::ifstream in(json_path, std::ios::binary);
+  if (!in) return "";
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("metadata") || !j["metadata"].is_object()) return "";
+  const auto& md = j["metadata"];
+  const auto it = md.find(kCacheKeyItem);
+  return it != md.end() && it->is_string() ? it->get<std::string>() : "";
+}
+
+/// Why the PNG and JSON beside a terrain GeoTIFF whose key is `key` cannot be trusted,
+/// or "" if they belong to it. write_terrain_products() writes the PNG, then the JSON,
+/// then the GeoTIFF, so a run killed part-way leaves either a JSON with its own key or a
+/// PNG newer than the JSON.
+std::string sidecar_problem(const fs::path& tif_path, const std::string& key) {
+  const fs::path png = terrain_sidecar(tif_path, ".png"), json = terrain_sidecar(tif_path, ".json");
+  std::error_code ec;
+  if (!fs::is_regular_file(png, ec)) return "its PNG is missing";
+  if (!fs::is_regular_file(json, ec)) return "its JSON is missing";
+  const std::string json_key = json_cache_key(json);
+  if (json_key.empty()) return "its JSON has no cache key";
+  if (json_key != key) return "its JSON is from another run";
+  const auto png_time = fs::last_write_time(png, ec);
+  if (ec) return "its PNG is unreadable";
+  const auto json_time = fs::last_write_time(json, ec);
+  if (ec) return "its JSON is unreadable";
+  if (png_time > json_time) return "its PNG is newer than its JSON (left by another run)";
+  return "";
+}
+
+}  // namespace
+
 PrepareResult prepare_terrain_cached(const PrepareOptions& options, const fs::path& tif_path, Progress* progress) {
   const TerrainPlan plan = plan_terrain(options);
   PrepareResult r;
@@ -519,18 +579,21 @@ PrepareResult prepare_terrain_cached(const PrepareOptions& options, const fs::pa
         const char* v = ds->GetMetadataItem(kCacheKeyItem);
         stored = v ? v : "";
       }
-      const bool sidecars = fs::exists(terrain_sidecar(tif_path, ".png"), ec) &&
-                            fs::exists(terrain_sidecar(tif_path, ".json"), ec);
-      if (stored == plan.cache_key && sidecars) {
+      if (stored == plan.cache_key) {
         r.stack = load_terrain_stack(tif_path);
         r.reused = true;
         r.reason = "reusing " + tif_path.string() + ": its cache key matches this run's inputs and options";
+        if (const std::string problem = sidecar_problem(tif_path, plan.cache_key); !problem.empty()) {
+          // The loaded stack equals the built one (metadata included), so these are the
+          // bytes a rebuild would write. JSON last: it vouches for the PNG before it.
+          write_terrain_png(r.stack, terrain_sidecar(tif_path, ".png"));
+          write_terrain_json(r.stack, terrain_sidecar(tif_path, ".json"));
+          r.reason += "; " + problem + ", so its PNG and JSON were rewritten";
+        }
         return r;
       }
-      r.reason = stored.empty()            ? tif_path.string() + " has no cache key"
-                 : stored != plan.cache_key ? "cache key of " + tif_path.string() +
-                                                 " differs (an input or option changed)"
-                                            : "PNG or JSON beside " + tif_path.string() + " is missing";
+      r.reason = stored.empty() ? tif_path.string() + " has no cache key"
+                                : "cache key of " + tif_path.string() + " differs (an input or option changed)";
     } catch (const InputError& e) {
       r.reason = "existing output unreadable (" + std::string(e.what()) + ")";
     }

@@ -31,7 +31,7 @@ inline constexpr const char* kDefaultClassTable = "assets/clc_to_class.csv";
 /// Band-3 value of cells that no DEM covers (their elevation is set to 0 m).
 inline constexpr std::uint8_t kNoDemSource = 255;
 /// Version of the stack layout and of the cache key; bump when either changes.
-inline constexpr const char* kTerrainFormatVersion = "skyrelay-terrain-1";
+inline constexpr const char* kTerrainFormatVersion = "skyrelay-terrain-2";
 
 /// Options of `terrain prepare`. Paths left empty are taken from the data folder.
 struct PrepareOptions {
@@ -110,15 +110,17 @@ void write_terrain_products(const TerrainStack& stack, const std::filesystem::pa
 /// Outcome of prepare_terrain_cached().
 struct PrepareResult {
   TerrainStack stack;
-  bool reused = false;     ///< true: the existing output had this run's cache key
+  bool reused = false;     ///< true: the existing GeoTIFF had this run's cache key (sidecars may be rewritten)
   std::string cache_key;
   std::string reason;      ///< why it was reused or rebuilt, one line
 };
 
-/// prepare_terrain() + write_terrain_products(), unless `tif_path` (and its PNG/JSON)
-/// already exists with metadata SKYRELAY_CACHE_KEY equal to this run's key, in which
-/// case the existing stack is loaded instead. Any changed input byte or option changes
-/// the key and forces a rebuild.
+/// prepare_terrain() + write_terrain_products(), unless `tif_path` already exists with
+/// metadata SKYRELAY_CACHE_KEY equal to this run's key, in which case the existing stack
+/// is loaded instead. The PNG and JSON beside it are kept only if the JSON records the
+/// same key and the PNG is not newer than the JSON (a run killed part-way can leave its
+/// own PNG/JSON beside another run's GeoTIFF); otherwise both are rewritten from the
+/// loaded stack. Any changed input byte or option changes the key and forces a rebuild.
 PrepareResult prepare_terrain_cached(const PrepareOptions& options, const std::filesystem::path& tif_path,
                                      Progress* progress = nullptr);
 

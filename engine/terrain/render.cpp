@@ -15,11 +15,7 @@
 
 namespace skyrelay {
 
-namespace {
-constexpr int kFont = cv::FONT_HERSHEY_DUPLEX;
-
-/// Hershey fonts are ASCII only: map the few non-ASCII characters of attributions.
-std::string ascii(const std::string& s) {
+std::string render::ascii(const std::string& s) {
   std::string out;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
@@ -37,9 +33,26 @@ std::string ascii(const std::string& s) {
   return out;
 }
 
+double render::nice_length_m(double max_m) {
+  if (!std::isfinite(max_m) || max_m <= 0) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "scale bar: maximum length %g m, expected a finite length > 0", max_m);
+    throw InputError(buf);
+  }
+  double p = std::pow(10.0, std::floor(std::log10(max_m)));
+  if (p * 10 <= max_m) p *= 10;  // log10 rounding just below a power of ten
+  if (p > max_m) p /= 10;        // ... or just above it
+  for (double f : {5.0, 2.0})
+    if (f * p <= max_m) return f * p;
+  return p;
+}
+
+namespace {
+constexpr int kFont = cv::FONT_HERSHEY_DUPLEX;
+
 void text(cv::Mat& img, const std::string& s, cv::Point org, double scale, int thickness = 1,
           cv::Scalar colour = {30, 30, 30}) {
-  cv::putText(img, ascii(s), org, kFont, scale, colour, thickness, cv::LINE_AA);
+  cv::putText(img, render::ascii(s), org, kFont, scale, colour, thickness, cv::LINE_AA);
 }
 
 int line_height(double scale) { return static_cast<int>(std::lround(34 * scale)); }
@@ -60,7 +73,7 @@ std::vector<std::string> wrap(const std::string& s, double scale, int width_px) 
     }
     word.clear();
   };
-  for (char c : ascii(s)) {
+  for (char c : render::ascii(s)) {
     if (c == ' ')
       flush_word();
     else
@@ -140,10 +153,7 @@ cv::Mat terrain_figure_bgr(const TerrainStack& s, const TerrainFigureOptions& o)
 
   // Scale bar: the largest 1-2-5 length up to a fifth of the map width.
   const double target_m = map.cols * px_m / 5.0;
-  double bar_m = 1.0;
-  for (double mag = 1.0; mag < 1e8; mag *= 10)
-    for (double step : {1.0, 2.0, 5.0})
-      if (step * mag <= target_m) bar_m = step * mag;
+  const double bar_m = render::nice_length_m(target_m);
   const int bar_px = static_cast<int>(std::lround(bar_m / px_m));
   const int bx = margin, by = map.rows - margin;
   const int bh = static_cast<int>(std::lround(10 * fs)) + 1;

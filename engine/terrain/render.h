@@ -25,6 +25,22 @@ struct TerrainFigureOptions {
   std::string title = "skyrelay terrain stack";  ///< heading of the legend panel
 };
 
+/// Helpers for drawing figures with OpenCV, shared by every module that renders one.
+/// (A namespace of their own keeps them apart from file-local helpers of the same name.)
+namespace render {
+
+/// `text` made safe for OpenCV's Hershey fonts, which draw ASCII only: the copyright sign becomes
+/// "(c)", en and em dashes become "-", any other non-ASCII character (a whole UTF-8
+/// sequence) becomes "?".
+std::string ascii(const std::string& text);
+
+/// Length for a scale bar: the largest 1, 2 or 5 times a power of ten that is at most
+/// `max_m` (e.g. 3700 -> 2000, 5000 -> 5000, 0.3 -> 0.2). Throws InputError unless
+/// `max_m` is finite and > 0.
+double nice_length_m(double max_m);
+
+}  // namespace render
+
 /// Display colour (BGR) of a land-cover class.
 cv::Vec3b land_class_bgr(LandClass c);
 

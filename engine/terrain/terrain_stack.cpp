@@ -18,6 +18,7 @@ namespace fs = std::filesystem;
 namespace {
 constexpr const char* kBandNames[3] = {"elevation_m", "landcover_class", "dem_source"};
 constexpr const char* kSourceKeyPrefix = "SKYRELAY_DEM_SOURCE_";
+constexpr const char* kMetadataPrefix = "SKYRELAY_";
 }  // namespace
 
 const char* land_class_name(LandClass c) {
@@ -179,17 +180,27 @@ TerrainStack load_terrain_stack(const fs::path& path) {
   s.landcover = read_codes(2, kLandClassCount - 1, "land-cover class");
   s.source = read_codes(3, 255, "DEM source");
 
+  // Only skyrelay's own provenance items make up `metadata`, so that a reloaded stack
+  // equals the stack that was written: GDAL's items (AREA_OR_POINT, ...) are dropped and
+  // the DEM source names go to source_names alone.
+  std::map<std::string, std::string> sources;
   if (char** md = ds->GetMetadata()) {
     for (char** p = md; *p; ++p) {
       char* key = nullptr;
       const char* value = CPLParseNameValue(*p, &key);
-      if (key && value) s.metadata[key] = value;
+      if (key && value) {
+        const std::string k = key;
+        if (k.rfind(kSourceKeyPrefix, 0) == 0)
+          sources[k] = value;
+        else if (k.rfind(kMetadataPrefix, 0) == 0)
+          s.metadata[k] = value;
+      }
       CPLFree(key);
     }
   }
   for (std::size_t i = 0;; ++i) {
-    const auto it = s.metadata.find(kSourceKeyPrefix + std::to_string(i));
-    if (it == s.metadata.end()) break;
+    const auto it = sources.find(kSourceKeyPrefix + std::to_string(i));
+    if (it == sources.end()) break;
     s.source_names.push_back(it->second);
   }
   return s;

@@ -33,7 +33,10 @@ struct TerrainStack {
   std::vector<std::uint8_t> landcover; ///< LandClass codes
   std::vector<std::uint8_t> source;    ///< index into source_names of the DEM used per cell
   std::vector<std::string> source_names; ///< DEM source file names (or "synthetic")
-  std::map<std::string, std::string> metadata; ///< provenance (written as GeoTIFF metadata)
+  /// Provenance, written as GeoTIFF metadata. Keys start with "SKYRELAY_"; only those
+  /// are read back (and not SKYRELAY_DEM_SOURCE_<i>, which source_names holds), so a
+  /// written and reloaded stack has the same metadata map as the one written.
+  std::map<std::string, std::string> metadata;
 
   [[nodiscard]] float elevation_at(int col, int row) const { return elevation_m[grid.index(col, row)]; }
   [[nodiscard]] LandClass landclass_at(int col, int row) const {
@@ -50,7 +53,9 @@ struct TerrainStack {
 
 /// Reads a terrain stack GeoTIFF written by write_terrain_stack(). Throws InputError
 /// (naming the file) if it is missing, not a GeoTIFF, not georeferenced, has fewer than
-/// three bands, or holds nodata/NaN elevations.
+/// three bands, or holds nodata/NaN elevations, and says "truncated or corrupt" when the
+/// file is cut short or its pixels cannot be read. `metadata` gets the file's SKYRELAY_*
+/// items except SKYRELAY_DEM_SOURCE_<i>, which become source_names.
 TerrainStack load_terrain_stack(const std::filesystem::path& path);
 
 /// Writes the stack as a 3-band float32 GeoTIFF (elevation_m, landcover_class,

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <random>
@@ -67,9 +68,12 @@ void check_crash_safety(const CrashCase& c, int kills, unsigned seed) {
     for (std::size_t i = 0; i < c.outputs.size(); ++i)
       EXPECT_EQ(read_bytes((dir / c.outputs[i]).string()), reference[i])
           << c.name << ": re-run after kill at " << kill_after_s << " s differs in " << c.outputs[i];
-    // No temporary files survive the re-run.
-    for (const auto& name : list_dir(dir.path()))
-      EXPECT_EQ(name.find(".tmp-"), std::string::npos) << "stale temporary file " << name;
+    // Nothing but the outputs survives the re-run: no temporary or partial files.
+    auto names = list_dir(dir.path());
+    std::sort(names.begin(), names.end());
+    auto expected = c.outputs;
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(names, expected) << c.name << ": stray files after the re-run";
   }
 }
 
@@ -81,6 +85,14 @@ TEST(CrashSafety, TerrainPrepareKilledAndRerunIsByteIdentical) {
                        "--out", "{out}/terrain.tif"},
                       {"terrain.tif", "terrain.png", "terrain.json"}},
                      3, 20261212u);
+}
+
+TEST(CrashSafety, CsfubPrecomputeKilledAndResumedIsByteIdentical) {
+  if (!ireland_data_dir()) GTEST_SKIP() << "Ireland data not found";
+  check_crash_safety({"csfub precompute",
+                      {"csfub", "precompute", "--scenario", "lough-derg", "--out", "{out}/lough-derg.csfub", "--resume"},
+                      {"lough-derg.csfub"}},
+                     3, 1212u);
 }
 
 }  // namespace

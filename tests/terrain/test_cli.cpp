@@ -182,7 +182,9 @@ TEST(TerrainCache, LibraryReportsReuseAndRebuildsOnOptionChange) {
   EXPECT_FALSE(c.reused);
   EXPECT_NE(c.cache_key, a.cache_key);
   fs::remove(terrain_sidecar(out, ".png"));
-  EXPECT_FALSE(prepare_terrain_cached(w.options, out).reused) << "a missing PNG forces a rebuild";
+  const PrepareResult d = prepare_terrain_cached(w.options, out);
+  EXPECT_TRUE(d.reused) << "the GeoTIFF is reused";
+  EXPECT_TRUE(fs::exists(terrain_sidecar(out, ".png"))) << "a missing PNG is rewritten: " << d.reason;
 }
 
 }  // namespace
