@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,16 +13,10 @@
 #include "core/version.h"
 #include "coverage/coverage.h"
 #include "terrain/gdal_env.h"
+#include "terrain/gdal_raii.h"
 
 namespace skyrelay {
 namespace {
-
-struct DatasetCloser {
-  void operator()(GDALDataset* ds) const noexcept {
-    if (ds) GDALClose(GDALDataset::ToHandle(ds));
-  }
-};
-using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
 
 std::string num(double v) {
   std::ostringstream os;
@@ -38,7 +31,7 @@ void write_band(GDALDataset& ds, int band, const std::vector<float>& data, const
   b->SetDescription(description);
   if (b->RasterIO(GF_Write, 0, 0, g.cols, g.rows, const_cast<float*>(data.data()), g.cols, g.rows,
                   GDT_Float32, 0, 0) != CE_None)
-    throw RunError(path.string() + ": cannot write band " + std::to_string(band) + ": " + last_gdal_error());
+    throw RunError(path.string() + ": cannot write band " + std::to_string(band) + ": " + gdal::last_error_line());
 }
 
 }  // namespace
@@ -57,9 +50,9 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     const char* create_options[] = {"TILED=YES",      "BLOCKXSIZE=256",   "BLOCKYSIZE=256",
                                     "COMPRESS=DEFLATE", "PREDICTOR=3",    "BIGTIFF=IF_SAFER",
                                     nullptr};
-    DatasetPtr ds(driver->Create(out.temp_path().c_str(), g.cols, g.rows, 2, GDT_Float32,
+    gdal::DatasetPtr ds(driver->Create(out.temp_path().c_str(), g.cols, g.rows, 2, GDT_Float32,
                                  const_cast<char**>(create_options)));
-    if (!ds) throw RunError(path.string() + ": cannot create GeoTIFF: " + last_gdal_error());
+    if (!ds) throw RunError(path.string() + ": cannot create GeoTIFF: " + gdal::last_error_line());
     double gt[6];
     g.geotransform(gt);
     ds->SetGeoTransform(gt);
@@ -113,7 +106,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     CPLErrorReset();
     GDALClose(GDALDataset::ToHandle(ds.release()));
     if (CPLGetLastErrorType() >= CE_Failure)
-      throw RunError(path.string() + ": cannot finish GeoTIFF: " + last_gdal_error());
+      throw RunError(path.string() + ": cannot finish GeoTIFF: " + gdal::last_error_line());
   }
   out.commit();
 }

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "coverage/coverage.h"
 #include "terrain/hillshade.h"
+#include "terrain/render.h"
 
 namespace skyrelay {
 namespace {
@@ -93,7 +94,9 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   const cv::Rect crop(c0, r0, w, h);
 
   // ---- layers at cell resolution ------------------------------------------------------
-  const std::vector<std::uint8_t> shade_all = hillshade(terrain, 315.0, 45.0, figure.relief_exaggeration);
+  // The light of the terrain figures, so coverage maps and terrain maps are shaded alike.
+  const TerrainRenderOptions light{};
+  const std::vector<std::uint8_t> shade_all = hillshade(terrain, light.azimuth_deg, light.altitude_deg, figure.relief_exaggeration);
   const cv::Mat shade_full(g.rows, g.cols, CV_8UC1, const_cast<std::uint8_t*>(shade_all.data()));
   const cv::Mat rssi_full(g.rows, g.cols, CV_32FC1, const_cast<float*>(raster.rssi_dbm.data()));
   const cv::Mat lc_full(g.rows, g.cols, CV_8UC1, const_cast<std::uint8_t*>(terrain.landcover.data()));

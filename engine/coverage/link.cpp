@@ -37,10 +37,15 @@ const char* obstruction_model_name(ObstructionModel m) {
   return "unknown";
 }
 
+PathLossFamily path_loss_family(ObstructionModel m) {
+  return m == ObstructionModel::kRmaAv ? PathLossFamily::kRmaAv : PathLossFamily::kFreeSpace;
+}
+
 void validate_link_model(const LinkModel& m) {
   std::ostringstream os;
-  if (!std::isfinite(m.profile_step_cells) || m.profile_step_cells <= 0.0 || m.profile_step_cells > 0.5) {
-    os << "profile step " << m.profile_step_cells << " cells: expected a value in (0, 0.5]";
+  if (!(m.profile_step_cells >= kMinProfileStepCells && m.profile_step_cells <= kMaxProfileStepCells)) {
+    os << "profile step " << m.profile_step_cells << " cells: expected a value in [" << kMinProfileStepCells
+       << ", " << kMaxProfileStepCells << "] cells";
     throw InputError(os.str());
   }
   if (!std::isfinite(m.constant_nlos_db) || m.constant_nlos_db < 0.0) {
@@ -90,8 +95,15 @@ double LinkEvaluator::profile_obstruction_db(const Point3& tx, const Point3& rx,
   const LosOptions& los_options = scene_.options();
   const double d_m = horizontal_distance_m(tx, rx);
   const double step_m = model_.profile_step_cells * terrain.grid.cell_m;
-  const long intervals = static_cast<long>(std::ceil(d_m / step_m));
-  if (intervals < 2) return 0.0;  // no interior sample: nothing can stand between them
+  const double intervals_f = std::ceil(d_m / step_m);
+  if (intervals_f < 2.0) return 0.0;  // no interior sample: nothing can stand between them
+  if (!(intervals_f <= static_cast<double>(kMaxProfileSamples) + 1.0)) {
+    std::ostringstream os;
+    os << "terrain profile of " << d_m << " m at " << step_m << " m spacing needs " << intervals_f - 1.0
+       << " samples: expected at most " << kMaxProfileSamples << " (terminals too far apart)";
+    throw InputError(os.str());
+  }
+  const long intervals = static_cast<long>(intervals_f);
 
   // Reused per thread: coverage rasters call this from TBB workers.
   thread_local std::vector<double> xs, hs;

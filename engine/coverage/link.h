@@ -8,6 +8,7 @@
 
 #include "core/geometry.h"
 #include "propagation/landcover_loss.h"
+#include "propagation/path_loss_bound.h"
 #include "raycast/los_scene.h"
 #include "terrain/terrain_stack.h"
 
@@ -23,6 +24,11 @@ enum class ObstructionModel {
 /// Parses "knife-edge" | "deygout" | "constant" | "rma-av"; throws InputError otherwise.
 ObstructionModel parse_obstruction_model(const std::string& name);
 const char* obstruction_model_name(ObstructionModel m);
+/// The path-loss formula behind a model, for minimum_path_loss_db (path_loss_bound.h):
+/// kRmaAv for kRmaAv, kFreeSpace for the others. Every LinkResult of an evaluator with
+/// this model has path_loss_db + obstruction_db + landcover_db >=
+/// minimum_path_loss_db(path_loss_family(model), distance_3d_m(tx, rx), freq_ghz).
+PathLossFamily path_loss_family(ObstructionModel m);
 
 /// Radio parameters of one link. Defaults are the access link of DESIGN §2.
 struct LinkBudget {
@@ -32,11 +38,19 @@ struct LinkBudget {
   double freq_ghz = 2.0;       ///< carrier frequency, GHz
 };
 
+/// Accepted range of LinkModel::profile_step_cells, cells: the upper bound keeps at least
+/// two samples per cell (DESIGN: "<= half a cell"); the lower bound keeps the sample
+/// count of a profile proportionate (at 0.01 a 100 km path over 400 m cells has 25 000).
+inline constexpr double kMinProfileStepCells = 0.01;
+inline constexpr double kMaxProfileStepCells = 0.5;
+/// Most interior samples of one terrain profile; a longer profile is an InputError.
+inline constexpr long kMaxProfileSamples = 1'000'000;
+
 /// Propagation model options shared by every link.
 struct LinkModel {
   ObstructionModel model = ObstructionModel::kKnifeEdge;
   double constant_nlos_db = 20.0;     ///< excess loss of kConstant, dB
-  double profile_step_cells = 0.5;    ///< terrain profile spacing, in cells (<= 0.5)
+  double profile_step_cells = 0.5;    ///< terrain profile spacing, in cells (0.01-0.5)
   /// Apply the land-cover loss of the ground terminal's cell (access links: yes;
   /// backhaul at the UAV: no).
   bool landcover_at_ground = true;
@@ -48,7 +62,8 @@ struct LinkModel {
 };
 
 /// Throws InputError unless every field of `model` is in range (profile step in
-/// (0, 0.5] cells, constant >= 0 dB and finite, Deygout edges 1..3).
+/// [kMinProfileStepCells, kMaxProfileStepCells] cells, constant >= 0 dB and finite,
+/// Deygout edges 1..3).
 void validate_link_model(const LinkModel& model);
 /// Throws InputError unless power and gains are finite and the frequency is in range.
 void validate_link_budget(const LinkBudget& budget);
@@ -73,7 +88,8 @@ class LinkEvaluator {
   /// LOS comes from LosScene::visible. In NLOS, kKnifeEdge / kDeygout sample the terrain
   /// surface every profile_step_cells cells along the path (interior points only), add
   /// the Earth bulge s(1-s)d^2/(2kR) with k and R of the scene (none for k = inf), and
-  /// take J(nu) at the dominant edge, or the Deygout sum; kConstant adds
+  /// take J(nu) at the dominant edge, or the Deygout sum (InputError if the profile
+  /// would need more than kMaxProfileSamples samples); kConstant adds
   /// constant_nlos_db; kRmaAv replaces FSPL + obstruction by TR 36.777 RMa-AV LoS / NLoS
   /// path loss, with h_UT the larger height above ground of the two terminals.
   /// Throws InputError for non-finite points, coincident terminals, a ground terminal

@@ -117,17 +117,7 @@ double knife_edge_loss_db(double nu) {
 }
 
 DiffractionResult single_edge_diffraction(const DiffractionProfile& profile, double freq_ghz) {
-  validate_profile(profile);
-  const double lambda_m = wavelength_m(freq_ghz);
-  DiffractionResult r;
-  const long n = static_cast<long>(profile.distance_m.size());
-  long idx = -1;
-  DiffractionEdge e;
-  if (!max_nu_edge(profile, lambda_m, -1, n, idx, e) || e.nu <= kNuThreshold) return r;
-  r.edges[0] = e;
-  r.edge_count = 1;
-  r.loss_db = e.loss_db;
-  return r;
+  return deygout_diffraction(profile, freq_ghz, 1);
 }
 
 DiffractionResult deygout_diffraction(const DiffractionProfile& profile, double freq_ghz,

@@ -56,7 +56,8 @@ struct DiffractionResult {
 /// Single knife edge at the dominant edge of the profile (largest nu against the
 /// tx-rx chord): loss = J(nu_max). A profile without samples, or whose largest nu is
 /// <= -0.78, gives 0 dB. Validates the profile (sizes match, distances increasing
-/// inside the path, all finite) and throws InputError otherwise.
+/// inside the path, all finite) and throws InputError otherwise. Identical to
+/// deygout_diffraction(profile, freq_ghz, 1).
 DiffractionResult single_edge_diffraction(const DiffractionProfile& profile, double freq_ghz);
 
 /// Deygout construction with up to max_edges (1..3) edges: the principal edge p

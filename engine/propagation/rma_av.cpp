@@ -22,9 +22,9 @@ void validate(const RmaAvGeometry& g, double freq_ghz) {
        << " m, d_3D=" << g.d3d_m << " m";
     throw InputError(os.str());
   }
-  if (g.h_ut_m < 1.5 || g.h_ut_m > 500.0) {
-    os << "RMa-AV: aerial terminal height " << g.h_ut_m
-       << " m AGL is outside 1.5-500 m (the model is defined for 10-300 m)";
+  if (!(g.h_ut_m >= kRmaAvMinHeightM && g.h_ut_m <= kRmaAvMaxHeightM)) {
+    os << "RMa-AV: aerial terminal height " << g.h_ut_m << " m AGL is outside " << kRmaAvMinHeightM << "-"
+       << kRmaAvMaxHeightM << " m (the model is defined for 10-300 m)";
     throw InputError(os.str());
   }
   if (g.d2d_m > 50'000.0) {

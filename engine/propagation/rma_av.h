@@ -13,6 +13,10 @@
 
 namespace skyrelay {
 
+/// Hard limits on h_UT, m above ground: outside them the RMa-AV functions throw.
+inline constexpr double kRmaAvMinHeightM = 1.5;
+inline constexpr double kRmaAvMaxHeightM = 500.0;
+
 /// Geometry of one RMa-AV link.
 struct RmaAvGeometry {
   double d2d_m = 0.0;   ///< horizontal distance between BS and UAV, m

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "core/error.h"
 #include "core/units.h"
@@ -184,6 +185,42 @@ TEST(LinkEvaluator, RejectsBadInput) {
   EXPECT_EQ(parse_obstruction_model("deygout"), ObstructionModel::kDeygout);
   EXPECT_STREQ(obstruction_model_name(parse_obstruction_model("rma-av")), "rma-av");
   EXPECT_THROW((void)parse_obstruction_model("okumura"), InputError);
+}
+
+TEST(LinkEvaluator, ProfileStepMustLieInItsRange) {
+  TerrainStack t = flat_stack(6, 6, 0.0F);
+  LosScene scene(t, LosOptions{.k_factor = kInf});
+  for (double step : {1e-9, 0.009, 0.5000001, -0.1, std::nan(""), kInf}) {
+    try {
+      LinkEvaluator links(scene, LinkModel{.profile_step_cells = step});
+      ADD_FAILURE() << "profile step " << step << " accepted";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("profile step"), std::string::npos) << what;
+      EXPECT_NE(what.find("[0.01, 0.5]"), std::string::npos) << what;
+    }
+  }
+  for (double step : {kMinProfileStepCells, 0.25, kMaxProfileStepCells})
+    EXPECT_NO_THROW(LinkEvaluator(scene, LinkModel{.profile_step_cells = step})) << step;
+}
+
+TEST(LinkEvaluator, ProfileSampleCountIsCapped) {
+  // At the finest step (4 m on 400 m cells) a 5000 km profile would need 1.25e6 samples.
+  TerrainStack t = flat_stack(6, 6, 0.0F);
+  LosScene scene(t, LosOptions{.k_factor = kInf});
+  const LinkEvaluator links(scene, LinkModel{.model = ObstructionModel::kDeygout,
+                                             .profile_step_cells = kMinProfileStepCells});
+  const Point2 a = t.grid.itm_from_cell(1, 1);
+  const Point3 tx{a.e_m, a.n_m, 50.0};
+  EXPECT_THROW((void)links.profile_obstruction_db(tx, {a.e_m + 5.0e6, a.n_m, 50.0}, 2.0), InputError);
+  // Within the cap the finest step is evaluated (flat ground, 50 m terminals: clear, 0 dB).
+  EXPECT_EQ(links.profile_obstruction_db(tx, {a.e_m + 1200.0, a.n_m, 50.0}, 2.0), 0.0);
+}
+
+TEST(LinkEvaluator, PathLossFamilyOfEachModel) {
+  EXPECT_EQ(path_loss_family(ObstructionModel::kRmaAv), PathLossFamily::kRmaAv);
+  for (ObstructionModel m : {ObstructionModel::kKnifeEdge, ObstructionModel::kDeygout, ObstructionModel::kConstant})
+    EXPECT_EQ(path_loss_family(m), PathLossFamily::kFreeSpace) << obstruction_model_name(m);
 }
 
 }  // namespace
