@@ -22,15 +22,14 @@
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/partitioner.h>
 #include <oneapi/tbb/parallel_sort.h>
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <limits>
-#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -38,14 +37,21 @@
 #include <vector>
 
 #include "core/error.h"
+#include "raycast/embree_check.h"
 
 namespace skyrelay {
 namespace {
+
+using raycast_detail::EmbreeErrorCheck;
+using raycast_detail::rtc_error_name;
 
 /// Rays handed to one rtcOccluded1M call.
 constexpr unsigned kRayBlock = 256;
 /// Receiver tile edge (cells) for the LOS raster.
 constexpr int kTile = 4;
+/// Receiver tiles per raster work chunk: one full rtcOccluded1M block.
+constexpr int kTilesPerChunk = static_cast<int>(kRayBlock) / (kTile * kTile);
+static_assert(kTilesPerChunk * kTile * kTile == static_cast<int>(kRayBlock));
 
 /// Sets flush-to-zero and denormals-are-zero for the current thread and restores the
 /// caller's MXCSR on exit (so a calling thread that joins a TBB loop keeps its mode).
@@ -61,41 +67,6 @@ class FpModeGuard {
 
  private:
   unsigned saved_;
-};
-
-const char* rtc_error_name(RTCError code) {
-  switch (code) {
-    case RTC_ERROR_NONE: return "RTC_ERROR_NONE";
-    case RTC_ERROR_UNKNOWN: return "RTC_ERROR_UNKNOWN";
-    case RTC_ERROR_INVALID_ARGUMENT: return "RTC_ERROR_INVALID_ARGUMENT";
-    case RTC_ERROR_INVALID_OPERATION: return "RTC_ERROR_INVALID_OPERATION";
-    case RTC_ERROR_OUT_OF_MEMORY: return "RTC_ERROR_OUT_OF_MEMORY";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "RTC_ERROR_UNSUPPORTED_CPU";
-    case RTC_ERROR_CANCELLED: return "RTC_ERROR_CANCELLED";
-  }
-  return "RTC_ERROR_?";
-}
-
-/// Collects errors reported by Embree's callback (which may run on any thread); the
-/// scene turns them into RunError after each API step. The callback never throws.
-struct ErrorSink {
-  std::atomic<bool> failed{false};
-  std::mutex mutex;
-  std::string message;
-
-  static void callback(void* user, RTCError code, const char* str) {
-    auto* self = static_cast<ErrorSink*>(user);
-    std::lock_guard lock(self->mutex);
-    if (!self->failed.load(std::memory_order_relaxed)) {
-      self->message = std::string(rtc_error_name(code)) + ": " + (str ? str : "");
-      self->failed.store(true, std::memory_order_release);
-    }
-  }
-  void throw_if_failed(const char* step) {
-    if (!failed.load(std::memory_order_acquire)) return;
-    std::lock_guard lock(mutex);
-    throw RunError(std::string("Embree error during ") + step + ": " + message);
-  }
 };
 
 struct DeviceDeleter {
@@ -148,7 +119,7 @@ struct LosScene::Impl {
   double n0_m = 0.0;  ///< frame centre northing
   double inv_2kr = 0.0;  ///< 1 / (2kR), 0 for a flat Earth
   double build_s = 0.0;
-  std::unique_ptr<ErrorSink> errors = std::make_unique<ErrorSink>();
+  EmbreeErrorCheck errors;  ///< per-thread, per-call Embree error state
   DevicePtr device;
   ScenePtr scene;
   mutable std::optional<tbb::task_arena> arena;  ///< only when options.threads > 0
@@ -201,6 +172,7 @@ struct LosScene::Impl {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     rtcOccluded1M(scene.get(), &ctx, rays, n, sizeof(RTCRay));
+    errors.check("rtcOccluded1M");  // on the tracing thread: Embree's error code is per thread
   }
 };
 
@@ -246,21 +218,21 @@ LosScene::LosScene(const TerrainStack& terrain, const LosOptions& options)
   if (!im.device)
     throw RunError(std::string("Embree: rtcNewDevice failed: ") +
                    rtc_error_name(rtcGetDeviceError(nullptr)));
-  rtcSetDeviceErrorFunction(im.device.get(), &ErrorSink::callback, im.errors.get());
+  im.errors.install(im.device.get());
 
   im.scene.reset(rtcNewScene(im.device.get()));
-  im.errors->throw_if_failed("rtcNewScene");
+  im.errors.check("rtcNewScene");
   rtcSetSceneFlags(im.scene.get(), RTC_SCENE_FLAG_ROBUST);
 
   GeometryPtr geom(rtcNewGeometry(im.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
-  im.errors->throw_if_failed("rtcNewGeometry");
+  im.errors.check("rtcNewGeometry");
   const std::size_t n_vert = g.size();
   const std::size_t n_tri = 2 * static_cast<std::size_t>(g.cols - 1) * (g.rows - 1);
   auto* vert = static_cast<float*>(rtcSetNewGeometryBuffer(
       geom.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n_vert));
   auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
       geom.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n_tri));
-  im.errors->throw_if_failed("rtcSetNewGeometryBuffer");
+  im.errors.check("rtcSetNewGeometryBuffer");
   if (!vert || !idx) throw RunError("Embree: could not allocate the terrain mesh buffers");
 
   {
@@ -295,12 +267,12 @@ LosScene::LosScene(const TerrainStack& terrain, const LosOptions& options)
   rtcCommitGeometry(geom.get());
   rtcAttachGeometry(im.scene.get(), geom.get());
   geom.reset();  // the scene holds its own reference
-  im.errors->throw_if_failed("geometry commit");
+  im.errors.check("geometry commit");
   {
     FpModeGuard fp;
     rtcCommitScene(im.scene.get());
   }
-  im.errors->throw_if_failed("rtcCommitScene (BVH build)");
+  im.errors.check("rtcCommitScene (BVH build)");
   im.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -319,7 +291,7 @@ bool LosScene::visible(const Point3& a, const Point3& b) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcOccluded1(impl_->scene.get(), &ctx, &ray);
-  impl_->errors->throw_if_failed("rtcOccluded1");
+  impl_->errors.check("rtcOccluded1");
   return ray.tfar != -std::numeric_limits<float>::infinity();
 }
 
@@ -374,7 +346,6 @@ void LosScene::visible_batch(std::span<const Segment> segs, std::span<std::uint8
   } else {
     im.run_parallel([&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks), body); });
   }
-  im.errors->throw_if_failed("rtcOccluded1M");
 }
 
 void LosScene::visible_raster(const Point3& tx, double rx_agl_m, double radius_m,
@@ -413,7 +384,12 @@ void LosScene::visible_raster(const Point3& tx, double rx_agl_m, double radius_m
   im.local(tx, ax, ay, az);
   const double eps = im.options.end_epsilon_m;
 
-  auto body = [&](const tbb::blocked_range<int>& range) {
+  // Work is split into fixed chunks of kTilesPerChunk consecutive tiles (one
+  // rtcOccluded1M call each), so which rays are traced together depends only on the
+  // disc, never on the thread count or on work stealing.
+  const int n_tiles = tiles_x * tiles_y;
+  const int n_chunks = (n_tiles + kTilesPerChunk - 1) / kTilesPerChunk;
+  auto body = [&](const tbb::blocked_range<int>& chunks) {
     FpModeGuard fp;
     alignas(64) std::array<RTCRay, kRayBlock> rays;
     std::array<std::size_t, kRayBlock> where;
@@ -424,52 +400,53 @@ void LosScene::visible_raster(const Point3& tx, double rx_agl_m, double radius_m
         out[where[j]] = rays[j].tfar == -std::numeric_limits<float>::infinity() ? 0 : 1;
       n = 0;
     };
-    for (int tile = range.begin(); tile != range.end(); ++tile) {
-      const int tc0 = c_lo + (tile % tiles_x) * kTile;
-      const int tr0 = r_lo + (tile / tiles_x) * kTile;
-      const int tc1 = std::min(tc0 + kTile - 1, c_hi), tr1 = std::min(tr0 + kTile - 1, r_hi);
-      if (n + kTile * kTile > kRayBlock) flush();
-      for (int r = tr0; r <= tr1; ++r) {
-        for (int c = tc0; c <= tc1; ++c) {
-          const Point2 p = g.itm_from_cell(c, r);
-          const double de = p.e_m - tx.e_m, dn = p.n_m - tx.n_m;
-          if (de * de + dn * dn > radius2) continue;
-          const std::size_t i = g.index(c, r);
-          const double bx = p.e_m - im.e0_m, by = p.n_m - im.n0_m;
-          const double bz = t.elevation_m[i] + rx_agl_m - (bx * bx + by * by) * im.inv_2kr;
-          const double dx = bx - ax, dy = by - ay, dz = bz - az;
-          const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
-          if (len <= 2.0 * eps) {
-            out[i] = 1;
-            continue;
+    for (int chunk = chunks.begin(); chunk != chunks.end(); ++chunk) {
+      const int tile_end = std::min(n_tiles, (chunk + 1) * kTilesPerChunk);
+      for (int tile = chunk * kTilesPerChunk; tile != tile_end; ++tile) {
+        const int tc0 = c_lo + (tile % tiles_x) * kTile;
+        const int tr0 = r_lo + (tile / tiles_x) * kTile;
+        const int tc1 = std::min(tc0 + kTile - 1, c_hi), tr1 = std::min(tr0 + kTile - 1, r_hi);
+        if (n + kTile * kTile > kRayBlock) flush();
+        for (int r = tr0; r <= tr1; ++r) {
+          for (int c = tc0; c <= tc1; ++c) {
+            const Point2 p = g.itm_from_cell(c, r);
+            const double de = p.e_m - tx.e_m, dn = p.n_m - tx.n_m;
+            if (de * de + dn * dn > radius2) continue;
+            const std::size_t i = g.index(c, r);
+            const double bx = p.e_m - im.e0_m, by = p.n_m - im.n0_m;
+            const double bz = t.elevation_m[i] + rx_agl_m - (bx * bx + by * by) * im.inv_2kr;
+            const double dx = bx - ax, dy = by - ay, dz = bz - az;
+            const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+            if (len <= 2.0 * eps) {
+              out[i] = 1;
+              continue;
+            }
+            // Traced from the receiver towards the transmitter: a blocked receiver is most
+            // often blocked close to itself, so any-hit traversal stops sooner (about 15 %
+            // faster than tx -> rx here). The segment, and so the answer, is the same.
+            RTCRay& ray = rays[n];
+            ray.org_x = static_cast<float>(bx);
+            ray.org_y = static_cast<float>(by);
+            ray.org_z = static_cast<float>(bz);
+            ray.dir_x = static_cast<float>(-dx);
+            ray.dir_y = static_cast<float>(-dy);
+            ray.dir_z = static_cast<float>(-dz);
+            ray.tnear = static_cast<float>(eps / len);
+            ray.tfar = static_cast<float>(1.0 - eps / len);
+            ray.time = 0.0f;
+            ray.mask = 0xFFFFFFFFu;
+            ray.id = 0;
+            ray.flags = 0;
+            where[n++] = i;
           }
-          // Traced from the receiver towards the transmitter: a blocked receiver is most
-          // often blocked close to itself, so any-hit traversal stops sooner (about 15 %
-          // faster than tx -> rx here). The segment, and so the answer, is the same.
-          RTCRay& ray = rays[n];
-          ray.org_x = static_cast<float>(bx);
-          ray.org_y = static_cast<float>(by);
-          ray.org_z = static_cast<float>(bz);
-          ray.dir_x = static_cast<float>(-dx);
-          ray.dir_y = static_cast<float>(-dy);
-          ray.dir_z = static_cast<float>(-dz);
-          ray.tnear = static_cast<float>(eps / len);
-          ray.tfar = static_cast<float>(1.0 - eps / len);
-          ray.time = 0.0f;
-          ray.mask = 0xFFFFFFFFu;
-          ray.id = 0;
-          ray.flags = 0;
-          where[n++] = i;
         }
       }
+      if (n) flush();
     }
-    if (n) flush();
   };
-  const int n_tiles = tiles_x * tiles_y;
   im.run_parallel([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n_tiles, kRayBlock / (kTile * kTile)), body);
+    tbb::parallel_for(tbb::blocked_range<int>(0, n_chunks, 1), body, tbb::simple_partitioner());
   });
-  im.errors->throw_if_failed("rtcOccluded1M (raster)");
 }
 
 double LosScene::curved_z_m(const Point3& p) const {

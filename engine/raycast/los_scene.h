@@ -78,7 +78,9 @@ class LosScene {
   /// LOS raster: from `tx` to a receiver `rx_agl_m` above the surface at the centre of
   /// every cell of the terrain grid within horizontal `radius_m` of tx.
   /// out[grid.index(c, r)] = 1 visible, 0 blocked, 255 outside the radius.
-  /// Receivers are traversed in 4x4 tiles for coherence. A receiver is exactly
+  /// Receivers are traversed in 4x4 tiles for coherence, traced in fixed blocks of 16
+  /// tiles (one rtcOccluded1M call each), so the grouping of rays, like the result, does
+  /// not depend on the thread count or on scheduling. A receiver is exactly
   /// rx_agl_m above its mesh vertex (terrain.elevation_at). Throws InputError if tx or
   /// rx_agl_m is not finite, radius_m is negative or NaN (+inf is allowed), or
   /// out.size() != grid.size(). A tx outside the grid is allowed.
