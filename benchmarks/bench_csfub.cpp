@@ -28,7 +28,7 @@ Setup& setup() {
     Setup out;
     Scenario sc;
     try {
-      sc = load_scenario(find_scenario_file("lough-derg"));
+      sc = load_scenario(find_scenario_file(kDefaultScenarioName));
       TerrainStack t = resolve_scenario_terrain(sc);
       out.world = std::make_unique<RelayWorld>(sc, std::move(t));
       out.terrain_kind = "real";

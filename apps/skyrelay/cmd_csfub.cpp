@@ -21,14 +21,14 @@ namespace fs = std::filesystem;
 
 /// Options of `csfub precompute`.
 struct PrecomputeCommandOptions {
-  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   std::string out;                      ///< cache file; empty = "<scenario name>.csfub"
   bool resume = false;                  ///< continue an interrupted precompute
 };
 
 /// Options of `csfub run`.
 struct RunCommandOptions {
-  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   std::uint64_t seed = 1;               ///< user trajectory seed
   int steps = -1;                       ///< steps to evaluate; -1 = the scenario's T
   bool exact = false;                   ///< fresh rays to exact positions instead of the cache
@@ -41,16 +41,13 @@ struct RunCommandOptions {
 
 /// Options of `csfub breakdown`.
 struct BreakdownCommandOptions {
-  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   int episodes = 20;                    ///< episodes (seeds first_seed .. first_seed + episodes - 1)
   std::uint64_t first_seed = 1;         ///< seed of the first episode
   std::string bs;                       ///< "E,N": override the base-station position
   double start_radius_m = -1.0;         ///< override users.start_radius_m when >= 0
 };
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::unique_ptr<RelayWorld> open_world(const Scenario& s) {
   TerrainStack t = resolve_scenario_terrain(s, progress());
@@ -102,11 +99,14 @@ void add_run(CLI::App& parent) {
   cmd->add_option("--png", o->png, "CS-FUB map figure (PNG)");
   cmd->add_option("--geojson", o->geojson, "GeoJSON output: base station, user tracks, p*(t)");
   cmd->add_option("--png-step", o->figure.step,
-                  "Step drawn in the figure (-1: the first partially feasible step, else step 0)");
+                  "Step drawn in the figure (-1: the partially feasible step nearest the middle of the episode, else "
+                  "the middle step)");
   cmd->add_option("--png-scale", o->figure.px_per_cell, "Figure pixels per region cell");
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
-    if (o->steps < -1 || o->steps == 0) throw InputError("--steps: expected >= 1 (or -1 for the scenario's T)");
+    if (o->steps < -1 || o->steps == 0 || o->steps > kMaxEpisodeSteps)
+      throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's T), got " +
+                       std::to_string(o->steps));
     if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
     const auto world = open_world(s);
     const UserTrajectories users = generate_user_trajectories(s, world->terrain(), o->seed);

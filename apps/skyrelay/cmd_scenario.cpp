@@ -15,7 +15,7 @@ namespace {
 
 /// Options of `scenario users`.
 struct UsersCommandOptions {
-  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   std::uint64_t seed = 1;               ///< trajectory seed
   int steps = -1;                       ///< steps to generate; -1 = the scenario's T
   std::string out;                      ///< CSV output
@@ -24,7 +24,7 @@ struct UsersCommandOptions {
 
 /// Options of `scenario show`.
 struct ShowCommandOptions {
-  std::string scenario = "lough-derg";  ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   bool check_terrain = false;           ///< also load/prepare the terrain and validate on it
 };
 
@@ -57,7 +57,9 @@ void add_users(CLI::App& parent) {
   cmd->add_option("--geojson", o->geojson, "GeoJSON output file (WGS 84 LineStrings, one per user)");
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
-    if (o->steps < -1 || o->steps == 0) throw InputError("--steps: expected >= 1 (or -1 for the scenario's T)");
+    if (o->steps < -1 || o->steps == 0 || o->steps > kMaxEpisodeSteps)
+      throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's T), got " +
+                       std::to_string(o->steps));
     const TerrainStack t = resolve_scenario_terrain(s, progress());
     const UserTrajectories traj = generate_user_trajectories(s, t, o->seed, o->steps);
     write_users_csv(traj, t, o->out);

@@ -12,8 +12,9 @@
 
 namespace skyrelay {
 
-/// Grid candidates: horizontal sites at the centres of every `stride`-th region cell,
-/// times the altitude levels. Index i = level * sites() + site, site = row * cols + col
+/// Grid candidates: horizontal sites at the centres of the stride x stride blocks of
+/// region cells that tile the region (a cell centre for an odd stride, a cell corner for
+/// an even one), times the altitude levels. Index i = level * sites() + site, site = row * cols + col
 /// on `sites_grid` (so one 64-bit word of a bitset covers 64 neighbouring sites at one
 /// level).
 struct CandidateGrid {
@@ -22,6 +23,8 @@ struct CandidateGrid {
   int stride = 1;               ///< spacing / terrain cell
 
   /// Builds the grid of scenario `s` over region cells `region` (terrain cell size).
+  /// validate_scenario_on_terrain guarantees that the region's columns and rows are whole
+  /// multiples of the stride; a remainder would be left without sites.
   static CandidateGrid from_scenario(const Scenario& s, const GridSpec& region);
 
   [[nodiscard]] std::size_t sites() const { return sites_grid.size(); }

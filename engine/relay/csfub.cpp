@@ -20,6 +20,8 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/version.h"
+#include "propagation/path_loss_bound.h"
 
 namespace skyrelay {
 namespace {
@@ -65,6 +67,28 @@ struct Receivers {
   std::vector<double> range_m;        ///< access_range_bound_m for its land-cover loss
 };
 
+/// Access range bound, m, of a ground terminal at `ground` (m AMSL): access_range_bound_m
+/// for the land-cover loss of its cell, as the access link model applies it (read off a
+/// probe link from straight above).
+double ground_access_range_m(const RelayWorld& world, const Point3& ground) {
+  const Point3 probe{ground.e_m, ground.n_m, ground.z_m + 100.0};
+  const double lc_db =
+      world.access_links().evaluate_known_los(probe, ground, true, world.access_budget()).landcover_db;
+  return access_range_bound_m(world.scenario(), std::max(0.0, lc_db));
+}
+
+/// Cells of `g` (inclusive column/row ranges, clamped to the grid; empty when c0 > c1 or
+/// r0 > r1) whose cells can hold a point within `range_m` of `p` horizontally.
+struct CellWindow {
+  int c0, c1, r0, r1;
+};
+CellWindow window_around(const GridSpec& g, const Point3& p, double range_m) {
+  return {std::max(0, static_cast<int>(std::floor(g.col_f(p.e_m - range_m)))),
+          std::min(g.cols - 1, static_cast<int>(std::floor(g.col_f(p.e_m + range_m)))),
+          std::max(0, static_cast<int>(std::floor(g.row_f(p.n_m + range_m)))),
+          std::min(g.rows - 1, static_cast<int>(std::floor(g.row_f(p.n_m - range_m))))};
+}
+
 Receivers make_receivers(const RelayWorld& world) {
   const GridSpec& g = world.region();
   const Scenario& s = world.scenario();
@@ -76,10 +100,7 @@ Receivers make_receivers(const RelayWorld& world) {
       const std::size_t k = g.index(col, row);
       const Point2 c = g.itm_from_cell(col, row);
       r.pos[k] = world.above_surface(c.e_m, c.n_m, s.users.height_m);
-      // The land-cover loss of the receiver's cell, as the link model applies it.
-      const Point3 probe{r.pos[k].e_m, r.pos[k].n_m, r.pos[k].z_m + 100.0};
-      const double lc_db = world.access_links().evaluate_known_los(probe, r.pos[k], true, world.access_budget()).landcover_db;
-      r.range_m[k] = access_range_bound_m(s, std::max(0.0, lc_db));
+      r.range_m[k] = ground_access_range_m(world, r.pos[k]);
     }
   return r;
 }
@@ -105,13 +126,10 @@ std::uint64_t compute_block(const RelayWorld& world, const CandidateGrid& grid, 
     const Point3 P = world.above_surface(p.e_m, p.n_m, grid.agl_m(i));
     cand[i - first] = P;
     if (world.backhaul_ok(world.backhaul_rssi_dbm(P))) bh |= std::uint64_t{1} << (i - first);
-    // Receivers that free-space loss alone does not rule out.
-    const int c0 = std::max(0, static_cast<int>(std::floor(g.col_f(P.e_m - max_range))));
-    const int c1 = std::min(g.cols - 1, static_cast<int>(std::floor(g.col_f(P.e_m + max_range))));
-    const int r0 = std::max(0, static_cast<int>(std::floor(g.row_f(P.n_m + max_range))));
-    const int r1 = std::min(g.rows - 1, static_cast<int>(std::floor(g.row_f(P.n_m - max_range))));
-    for (int row = r0; row <= r1; ++row)
-      for (int col = c0; col <= c1; ++col) {
+    // Receivers that the range bound does not rule out.
+    const CellWindow win = window_around(g, P, max_range);
+    for (int row = win.r0; row <= win.r1; ++row)
+      for (int col = win.c0; col <= win.c1; ++col) {
         const std::size_t k = g.index(col, row);
         if (distance_3d_m(P, rx.pos[k]) > rx.range_m[k]) continue;
         segs.push_back({P, rx.pos[k]});
@@ -289,13 +307,31 @@ Feasibility classify_feasibility(int n_star, int users) {
 double access_range_bound_m(const Scenario& s, double landcover_db) {
   const double budget_db = s.link.access_tx_power_dbm + s.link.uav_gain_dbi + s.link.user_gain_dbi -
                            s.link.tau_access_dbm - landcover_db;
-  // 1 mm of slack keeps the pruning conservative against rounding in the link model.
-  return free_space_range_m(budget_db, s.link.freq_ghz) + 1e-3;
+  const PathLossFamily family = path_loss_family(scenario_obstruction_model(s));
+  const double f = s.link.freq_ghz;
+  // minimum_path_loss_db rises with distance: bracket the budget, then bisect. `hi`
+  // always has a lower bound above the budget, so every link at or beyond it fails.
+  auto reachable = [&](double d_m) { return minimum_path_loss_db(family, d_m, f) <= budget_db; };
+  constexpr double kShortest_m = 1e-3;
+  double hi = free_space_range_m(budget_db + 1.0, f);
+  for (int k = 0; k < 64 && reachable(hi); ++k) hi *= 2.0;
+  double lo = std::max(kShortest_m, free_space_range_m(budget_db - 1.0, f));
+  for (int k = 0; k < 64 && lo > kShortest_m && !reachable(lo); ++k) lo = std::max(kShortest_m, lo / 2.0);
+  if (!reachable(lo)) return lo;
+  for (int k = 0; k < 80 && hi - lo > 1e-9 * lo; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (reachable(mid) ? lo : hi) = mid;
+  }
+  // 1 mm of slack covers rounding of the 3-D distance.
+  return hi + 1e-3;
 }
 
 std::string CsfubCache::key_for(const RelayWorld& world) {
   Sha256 h;
   h.update("skyrelay-csfub-cache v" + std::to_string(kCsfubCacheVersion) + "\n");
+  // The code version too: a change of the link model or the pruning must not silently
+  // reuse caches computed by another build.
+  h.update(std::string("skyrelay ") + kVersion + "\n");
   h.update(csfub_cache_key_text(world.scenario()));
   h.update("terrain " + world.terrain().content_hash() + "\n");
   return h.hex();
@@ -407,7 +443,7 @@ CsfubCache CsfubCache::load(const std::filesystem::path& path, const RelayWorld&
                      " bytes, header says " + std::to_string(std::uint64_t{h.header_bytes} + h.payload_bytes) + ")");
   const std::string expect = key_for(world);
   if (hex_of(h.key_hex) != expect)
-    throw InputError(name + ": CS-FUB cache was built for another scenario or terrain (key " +
+    throw InputError(name + ": CS-FUB cache was built for another scenario, terrain or skyrelay version (key " +
                      hex_of(h.key_hex).substr(0, 12) + ", scenario '" + world.scenario().name + "' needs " +
                      expect.substr(0, 12) + "); rerun 'skyrelay csfub precompute'");
   c.grid_ = CandidateGrid::from_scenario(world.scenario(), world.region());
@@ -569,16 +605,11 @@ CsfubResult ExactCsfub::evaluate(std::span<const Point3> users) const {
   std::vector<std::uint8_t> seg_user;
   for (std::size_t u = 0; u < U; ++u) {
     const Point3& q = users[u];
-    const Point3 probe{q.e_m, q.n_m, q.z_m + 100.0};
-    const double lc_db = world_.access_links().evaluate_known_los(probe, q, true, world_.access_budget()).landcover_db;
-    const double range = access_range_bound_m(s, std::max(0.0, lc_db));
-    const int c0 = std::max(0, static_cast<int>(std::floor(sg.col_f(q.e_m - range))));
-    const int c1 = std::min(sg.cols - 1, static_cast<int>(std::floor(sg.col_f(q.e_m + range))));
-    const int r0 = std::max(0, static_cast<int>(std::floor(sg.row_f(q.n_m + range))));
-    const int r1 = std::min(sg.rows - 1, static_cast<int>(std::floor(sg.row_f(q.n_m - range))));
+    const double range = ground_access_range_m(world_, q);
+    const CellWindow win = window_around(sg, q, range);
     for (std::size_t lvl = 0; lvl < grid_.levels_agl_m.size(); ++lvl)
-      for (int row = r0; row <= r1; ++row)
-        for (int col = c0; col <= c1; ++col) {
+      for (int row = win.r0; row <= win.r1; ++row)
+        for (int col = win.c0; col <= win.c1; ++col) {
           const std::size_t i = grid_.index(sg.index(col, row), lvl);
           if (!backhaul_[i] || distance_3d_m(positions_[i], q) > range) continue;
           segs.push_back({positions_[i], q});

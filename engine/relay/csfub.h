@@ -66,7 +66,7 @@ class CsfubCache {
                             Progress* progress = nullptr);
   /// Memory-maps and validates a cache file: InputError (naming the file) if it is not a
   /// CS-FUB cache, has another format version, is truncated, fails its checksum, or was
-  /// built for another scenario or terrain.
+  /// built for another scenario, terrain or skyrelay version.
   static CsfubCache load(const std::filesystem::path& path, const RelayWorld& world);
 
   CsfubCache(CsfubCache&&) noexcept;
@@ -84,7 +84,8 @@ class CsfubCache {
   [[nodiscard]] bool backhaul_ok(std::size_t candidate) const {
     return (data_[candidate / 64] >> (candidate % 64)) & 1u;
   }
-  /// Hex SHA-256 of the scenario's cache key text, the terrain hash and the format version.
+  /// Hex SHA-256 of the format version, the skyrelay version (kVersion), the scenario's
+  /// cache key text and the terrain hash.
   [[nodiscard]] const std::string& key() const { return key_; }
   /// Seconds the compute took (0 for a loaded cache).
   [[nodiscard]] double compute_seconds() const { return compute_s_; }
@@ -141,7 +142,12 @@ class ExactCsfub {
 };
 
 /// Access range bound, m (3-D): no access link longer than this can reach tau_a with a
-/// ground terminal whose land-cover loss is `landcover_db` (free-space loss alone).
+/// ground terminal whose land-cover loss is `landcover_db`. It inverts the model's
+/// path-loss lower bound (minimum_path_loss_db of path_loss_family(link model)), which
+/// every link's total loss meets: FSPL for the knife-edge, Deygout and constant models,
+/// and for rma-av a bound ~0.006 dB below FSPL (RMa-AV LoS at h_UT >= 146.8 m), which
+/// makes the range ~0.07 % longer than free space alone. Accurate to 1e-9 relative, plus
+/// 1 mm of slack, always on the long (safe) side.
 double access_range_bound_m(const Scenario& s, double landcover_db);
 
 }  // namespace skyrelay

@@ -20,15 +20,6 @@
 namespace skyrelay {
 namespace {
 
-std::unique_ptr<Wgs84Transform> make_transform(const TerrainStack& terrain) {
-  if (!terrain.crs_wkt.empty()) return std::make_unique<Wgs84Transform>(terrain.crs_wkt);
-  return std::make_unique<Wgs84Transform>(terrain.epsg);
-}
-
-std::span<const Point3> users_at(const UserTrajectories& users, int t) {
-  return {users.positions.data() + static_cast<std::size_t>(t) * users.users, static_cast<std::size_t>(users.users)};
-}
-
 int episode_steps(const UserTrajectories& users, int steps) {
   if (steps < 0) return users.steps;
   if (steps > users.steps + 1)
@@ -106,31 +97,31 @@ std::array<std::size_t, 3> CsfubEpisode::breakdown() const {
   return b;
 }
 
-CsfubEpisode run_csfub_cached(const CachedCsfub& csfub, const UserTrajectories& users, int steps, Progress* progress) {
+namespace {
+/// The episode loop shared by both evaluators (CachedCsfub, ExactCsfub).
+template <class Evaluator>
+CsfubEpisode run_episode(const Evaluator& csfub, const UserTrajectories& users, int steps, bool exact,
+                         Progress* progress) {
   CsfubEpisode ep;
+  ep.exact = exact;
   const int n = episode_steps(users, steps);
   ep.steps.reserve(n);
-  progress_begin(progress, "CS-FUB (cached)", n);
+  progress_begin(progress, exact ? "CS-FUB (exact)" : "CS-FUB (cached)", n);
   for (int t = 0; t < n; ++t) {
-    ep.steps.push_back(csfub.evaluate(users_at(users, t)));
+    ep.steps.push_back(csfub.evaluate(users.step(t)));
     progress_advance(progress);
   }
   progress_end(progress);
   return ep;
 }
+}  // namespace
+
+CsfubEpisode run_csfub_cached(const CachedCsfub& csfub, const UserTrajectories& users, int steps, Progress* progress) {
+  return run_episode(csfub, users, steps, /*exact=*/false, progress);
+}
 
 CsfubEpisode run_csfub_exact(const ExactCsfub& csfub, const UserTrajectories& users, int steps, Progress* progress) {
-  CsfubEpisode ep;
-  ep.exact = true;
-  const int n = episode_steps(users, steps);
-  ep.steps.reserve(n);
-  progress_begin(progress, "CS-FUB (exact)", n);
-  for (int t = 0; t < n; ++t) {
-    ep.steps.push_back(csfub.evaluate(users_at(users, t)));
-    progress_advance(progress);
-  }
-  progress_end(progress);
-  return ep;
+  return run_episode(csfub, users, steps, /*exact=*/true, progress);
 }
 
 void write_csfub_csv(const CsfubEpisode& ep, const UserTrajectories& users, const std::filesystem::path& path) {
@@ -167,9 +158,9 @@ void write_csfub_csv(const CsfubEpisode& ep, const UserTrajectories& users, cons
 
 void write_csfub_geojson(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
                          const std::filesystem::path& path) {
-  auto tf = make_transform(world.terrain());
+  const Wgs84Transform tf = Wgs84Transform::for_stack(world.terrain());
   auto ll = [&](double e, double n) {
-    const Point2 p = tf->inverse(e, n);
+    const Point2 p = tf.inverse(e, n);
     return nlohmann::json::array({std::round(p.e_m * 1e7) / 1e7, std::round(p.n_m * 1e7) / 1e7});
   };
   nlohmann::json features = nlohmann::json::array();
@@ -209,24 +200,6 @@ int default_figure_step(const CsfubEpisode& ep) {
     if (ep.steps[t].feasibility == Feasibility::kPartial && (best < 0 || std::abs(t - mid) < std::abs(best - mid)))
       best = t;
   return best < 0 ? mid : best;
-}
-
-/// ASCII for the Hershey fonts: the copyright sign becomes "(c)", other non-ASCII goes.
-std::string ascii_only(const std::string& s) {
-  std::string out;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c < 0x80) {
-      out += static_cast<char>(c);
-    } else if (c == 0xC2 && i + 1 < s.size() && static_cast<unsigned char>(s[i + 1]) == 0xA9) {
-      out += "(c)";
-      ++i;
-    } else if (c == 0xE2 && i + 2 < s.size()) {
-      out += '-';  // dashes and other punctuation of the U+20xx block
-      i += 2;
-    }
-  }
-  return out;
 }
 
 void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
@@ -422,7 +395,7 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   for (const auto& [key, value] : terrain.metadata) {
     if (key.rfind("SKYRELAY_ATTRIBUTION_", 0) != 0) continue;
     std::string line;
-    std::istringstream words(ascii_only(value));
+    std::istringstream words(render::ascii(value));
     std::string w;
     while (words >> w) {
       if (line.size() + w.size() > 56) {

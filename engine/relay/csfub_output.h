@@ -39,7 +39,8 @@ void write_csfub_geojson(const CsfubEpisode& ep, const RelayWorld& world, const 
 
 /// Options of the CS-FUB map figure.
 struct CsfubFigureOptions {
-  /// Step to draw; < 0 = the first step with partial feasibility, else the first step.
+  /// Step to draw; < 0 = default_figure_step: the partially feasible step nearest the
+  /// middle of the episode, else the middle step.
   int step = -1;
   /// Pixels per region cell.
   int px_per_cell = 14;
@@ -47,7 +48,8 @@ struct CsfubFigureOptions {
   bool draw_candidates = true;
 };
 
-/// Step that CsfubFigureOptions::step = -1 selects.
+/// Step that CsfubFigureOptions::step < 0 selects: of the partially feasible steps, the
+/// one nearest step size/2 (the earlier on a tie); with none, step size/2.
 int default_figure_step(const CsfubEpisode& ep);
 
 /// Draws the figure for one step: hillshaded terrain of the region, grid candidate sites

@@ -73,7 +73,9 @@ class LandGraph {
     dist[from] = 0;
     pq.emplace(0.0, from);
     while (!pq.empty()) {
-      auto [d, k] = pq.top();
+      // Plain variables, not a structured binding: the lambda below captures them.
+      const double d = pq.top().first;
+      const std::size_t k = pq.top().second;
       pq.pop();
       if (d > dist[k]) continue;
       if (k == to) break;
@@ -107,6 +109,28 @@ class LandGraph {
   std::vector<int> label_;
   std::vector<std::vector<std::size_t>> members_;
 };
+
+/// A point at fractions (fu, fv) in [0, 1) of the way across cell (c, r) of `g` from its
+/// north-west corner. Rounding of west + (c + fu) * cell can land the point on the cell's
+/// east or south edge (that is, in the next cell, or outside the grid); such a coordinate
+/// is nudged back towards the cell centre, so cell_from_itm always gives (c, r).
+Point2 point_in_cell(const GridSpec& g, int c, int r, double fu, double fv) {
+  const Point2 centre = g.itm_from_cell(c, r);
+  Point2 p{g.west_m + (c + fu) * g.cell_m, g.north_m - (r + fv) * g.cell_m};
+  for (int k = 0; k < 64 && std::floor(g.col_f(p.e_m)) != c; ++k) p.e_m = std::nextafter(p.e_m, centre.e_m);
+  for (int k = 0; k < 64 && std::floor(g.row_f(p.n_m)) != r; ++k) p.n_m = std::nextafter(p.n_m, centre.n_m);
+  if (std::floor(g.col_f(p.e_m)) != c) p.e_m = centre.e_m;
+  if (std::floor(g.row_f(p.n_m)) != r) p.n_m = centre.n_m;
+  return p;
+}
+
+/// The cell holding `p`, clamped into the grid (a point on the outer edge, through
+/// rounding, belongs to the edge cell).
+std::size_t clamped_cell(const GridSpec& g, const Point2& p) {
+  const int c = std::clamp(static_cast<int>(std::floor(g.col_f(p.e_m))), 0, g.cols - 1);
+  const int r = std::clamp(static_cast<int>(std::floor(g.row_f(p.n_m))), 0, g.rows - 1);
+  return g.index(c, r);
+}
 
 /// One user's walk.
 class Walker {
@@ -152,9 +176,10 @@ class Walker {
     const auto& cells = graph_.members(component_);
     const std::size_t dest = cells[rng_.index(cells.size())];
     const int dc = static_cast<int>(dest % g.cols), dr = static_cast<int>(dest / g.cols);
-    const Point2 goal{g.west_m + (dc + rng_.uniform()) * g.cell_m, g.north_m - (dr + rng_.uniform()) * g.cell_m};
-    const auto here = g.cell_from_itm(pos_.e_m, pos_.n_m);
-    const std::vector<std::size_t> cells_path = graph_.path(g.index(here->col, here->row), dest);
+    const double fu = rng_.uniform();
+    const double fv = rng_.uniform();
+    const Point2 goal = point_in_cell(g, dc, dr, fu, fv);
+    const std::vector<std::size_t> cells_path = graph_.path(clamped_cell(g, pos_), dest);
     // Waypoints: the centres of the intermediate cells, then the goal.
     std::vector<Point2> pts;
     for (std::size_t i = 1; i + 1 < cells_path.size(); ++i) {
@@ -184,11 +209,6 @@ class Walker {
   int component_ = 0;
   std::vector<Point2> route_;
 };
-
-std::unique_ptr<Wgs84Transform> make_transform(const TerrainStack& terrain) {
-  if (!terrain.crs_wkt.empty()) return std::make_unique<Wgs84Transform>(terrain.crs_wkt);
-  return std::make_unique<Wgs84Transform>(terrain.epsg);
-}
 
 }  // namespace
 
@@ -254,6 +274,9 @@ UserTrajectories generate_user_trajectories(const Scenario& s, const TerrainStac
   UserTrajectories t;
   t.users = s.users.count;
   t.steps = steps >= 0 ? steps : s.uav.steps;
+  if (t.steps < 0 || t.steps > kMaxEpisodeSteps)
+    throw InputError("user trajectories: " + std::to_string(t.steps) + " steps requested, expected 0.." +
+                     std::to_string(kMaxEpisodeSteps));
   t.dt_s = s.uav.dt_s;
   t.seed = seed;
   t.positions.resize(static_cast<std::size_t>(t.steps + 1) * t.users);
@@ -261,7 +284,9 @@ UserTrajectories generate_user_trajectories(const Scenario& s, const TerrainStac
   auto random_land_point = [&](SplitMix64& rng) {
     const std::size_t k = land_cells[rng.index(land_cells.size())];
     const int c = static_cast<int>(k % g.cols), r = static_cast<int>(k / g.cols);
-    return Point2{g.west_m + (c + rng.uniform()) * g.cell_m, g.north_m - (r + rng.uniform()) * g.cell_m};
+    const double fu = rng.uniform();
+    const double fv = rng.uniform();
+    return point_in_cell(g, c, r, fu, fv);
   };
   // The common start centre has its own stream; each user has one too, so adding a user
   // never changes the others.
@@ -314,7 +339,7 @@ UserTrajectories generate_user_trajectories(const Scenario& s, const TerrainStac
 }
 
 void write_users_csv(const UserTrajectories& traj, const TerrainStack& terrain, const std::filesystem::path& path) {
-  auto tf = make_transform(terrain);
+  const Wgs84Transform tf = Wgs84Transform::for_stack(terrain);
   AtomicOutput out(path);
   {
     std::ofstream f(out.temp_path());
@@ -324,7 +349,7 @@ void write_users_csv(const UserTrajectories& traj, const TerrainStack& terrain, 
     for (int t = 0; t <= traj.steps; ++t)
       for (int u = 0; u < traj.users; ++u) {
         const Point3& p = traj.at(t, u);
-        const Point2 ll = tf->inverse(p.e_m, p.n_m);
+        const Point2 ll = tf.inverse(p.e_m, p.n_m);
         std::snprintf(buf, sizeof buf, "%d,%.3f,%d,%.3f,%.3f,%.3f,%.7f,%.7f\n", t, t * traj.dt_s, u, p.e_m, p.n_m,
                       p.z_m, ll.e_m, ll.n_m);
         f << buf;
@@ -336,13 +361,13 @@ void write_users_csv(const UserTrajectories& traj, const TerrainStack& terrain, 
 
 void write_users_geojson(const UserTrajectories& traj, const TerrainStack& terrain,
                          const std::filesystem::path& path) {
-  auto tf = make_transform(terrain);
+  const Wgs84Transform tf = Wgs84Transform::for_stack(terrain);
   nlohmann::json features = nlohmann::json::array();
   for (int u = 0; u < traj.users; ++u) {
     nlohmann::json coords = nlohmann::json::array();
     for (int t = 0; t <= traj.steps; ++t) {
       const Point3& p = traj.at(t, u);
-      const Point2 ll = tf->inverse(p.e_m, p.n_m);
+      const Point2 ll = tf.inverse(p.e_m, p.n_m);
       coords.push_back({std::round(ll.e_m * 1e7) / 1e7, std::round(ll.n_m * 1e7) / 1e7});
     }
     features.push_back({{"type", "Feature"},

@@ -3,6 +3,7 @@
 // pre-generated for a whole episode and independent of the UAV (DESIGN §3).
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <vector>
 
 #include "core/geometry.h"
@@ -23,6 +24,10 @@ struct UserTrajectories {
 
   [[nodiscard]] const Point3& at(int t, int u) const {
     return positions[static_cast<std::size_t>(t) * users + u];
+  }
+  /// Every user's position at sample t (0..steps), in user order.
+  [[nodiscard]] std::span<const Point3> step(int t) const {
+    return {positions.data() + static_cast<std::size_t>(t) * users, static_cast<std::size_t>(users)};
   }
 };
 

@@ -276,7 +276,8 @@ void validate_scenario(const Scenario& s) {
           "altitude limits inverted: min_agl_m " + num(s.uav.min_agl_m) + " > max_agl_m " + num(s.uav.max_agl_m));
   require(s.uav.start_agl_m >= s.uav.min_agl_m && s.uav.start_agl_m <= s.uav.max_agl_m, s, "uav.start_agl_m",
           "expected within [min_agl_m, max_agl_m]");
-  require(s.uav.steps >= 1, s, "uav.steps", "expected >= 1");
+  require(s.uav.steps >= 1 && s.uav.steps <= kMaxEpisodeSteps, s, "uav.steps",
+          "expected 1.." + std::to_string(kMaxEpisodeSteps) + ", got " + std::to_string(s.uav.steps));
   require(s.uav.dt_s > 0, s, "uav.dt_s", "expected > 0");
   try {
     (void)parse_obstruction_model(s.link.model);
@@ -361,6 +362,7 @@ std::string scenario_to_toml(const Scenario& s) {
 std::string csfub_cache_key_text(const Scenario& s) {
   std::ostringstream o;
   o << "csfub-key-v1\n"
+
     << "region " << num(s.region.centre_e_m) << " " << num(s.region.centre_n_m) << " " << num(s.region.width_m)
     << " " << num(s.region.height_m) << "\n"
     << "bs " << num(s.bs.e_m) << " " << num(s.bs.n_m) << " " << num(s.bs.mast_m) << " " << num(s.bs.tx_power_dbm)
@@ -388,17 +390,20 @@ GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {
     throw InputError(origin + ": region (centre " + num(s.region.centre_e_m) + ", " + num(s.region.centre_n_m) +
                      ", " + num(s.region.width_m) + " x " + num(s.region.height_m) +
                      " m) does not fall on the terrain's " + num(tg.cell_m) + " m cell edges");
+  // The extent check runs in double, before any cast to int: a huge region must give
+  // InputError, not an overflowed cell count.
+  const double fc0 = std::round(c0), fr0 = std::round(r0), fnc = std::round(nc), fnr = std::round(nr);
+  if (fc0 < 0 || fr0 < 0 || fc0 + fnc > tg.cols || fr0 + fnr > tg.rows)
+    throw InputError(origin + ": region E " + num(west) + "-" + num(west + s.region.width_m) + ", N " +
+                     num(north - s.region.height_m) + "-" + num(north) + " lies outside the terrain (E " +
+                     num(tg.west_m) + "-" + num(tg.east_m()) + ", N " + num(tg.south_m()) + "-" +
+                     num(tg.north_m) + ")");
   GridSpec g;
   g.cell_m = tg.cell_m;
-  g.west_m = tg.west_m + std::round(c0) * tg.cell_m;
-  g.north_m = tg.north_m - std::round(r0) * tg.cell_m;
-  g.cols = static_cast<int>(std::round(nc));
-  g.rows = static_cast<int>(std::round(nr));
-  const int ic0 = static_cast<int>(std::round(c0)), ir0 = static_cast<int>(std::round(r0));
-  if (ic0 < 0 || ir0 < 0 || ic0 + g.cols > tg.cols || ir0 + g.rows > tg.rows)
-    throw InputError(origin + ": region E " + num(g.west_m) + "-" + num(g.east_m()) + ", N " + num(g.south_m()) +
-                     "-" + num(g.north_m) + " lies outside the terrain (E " + num(tg.west_m) + "-" +
-                     num(tg.east_m()) + ", N " + num(tg.south_m()) + "-" + num(tg.north_m) + ")");
+  g.west_m = tg.west_m + fc0 * tg.cell_m;
+  g.north_m = tg.north_m - fr0 * tg.cell_m;
+  g.cols = static_cast<int>(fnc);
+  g.rows = static_cast<int>(fnr);
   return g;
 }
 
@@ -409,6 +414,12 @@ void validate_scenario_on_terrain(const Scenario& s, const TerrainStack& terrain
   if (std::abs(cell_ratio - std::round(cell_ratio)) > 1e-9 || std::round(cell_ratio) < 1)
     throw InputError(origin + ": key 'candidates.spacing_m': " + num(s.candidates.spacing_m) +
                      " m is not a whole multiple of the terrain cell (" + num(g.cell_m) + " m)");
+  // The candidate blocks must tile the region exactly, with at least one site.
+  const double stride = std::round(cell_ratio);
+  if (stride > g.cols || stride > g.rows || std::fmod(g.cols, stride) != 0 || std::fmod(g.rows, stride) != 0)
+    throw InputError(origin + ": key 'candidates.spacing_m': the region (" + num(s.region.width_m) + " x " +
+                     num(s.region.height_m) + " m) is not a whole, non-zero multiple of the candidate spacing (" +
+                     num(s.candidates.spacing_m) + " m) in both directions");
   auto inside = [&](const Point2& p) {
     return p.e_m >= g.west_m && p.e_m < g.east_m() && p.n_m > g.south_m() && p.n_m <= g.north_m;
   };

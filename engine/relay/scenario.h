@@ -16,6 +16,11 @@
 
 namespace skyrelay {
 
+/// Name of the built-in default scenario (assets/scenarios/lough-derg.toml).
+inline constexpr const char* kDefaultScenarioName = "lough-derg";
+/// Upper limit of an episode's length T, steps (uav.steps and every --steps option).
+inline constexpr int kMaxEpisodeSteps = 1'000'000;
+
 /// The operating region: an axis-aligned rectangle in the terrain CRS (EPSG:2157). Its
 /// edges must fall on the terrain's cell edges; users, the UAV and every candidate stay
 /// inside it.
@@ -81,7 +86,7 @@ struct UavConfig {
   double min_agl_m = 30.0;
   /// Highest altitude above the surface, m.
   double max_agl_m = 300.0;
-  /// Episode length T, steps.
+  /// Episode length T, steps (1..kMaxEpisodeSteps).
   int steps = 600;
   /// Time step, s.
   double dt_s = 1.0;
@@ -98,9 +103,9 @@ struct LinkConfig {
   /// Effective Earth-radius factor k; inf means a flat Earth.
   double k_factor = kStandardK;
   /// Carrier frequency of both links, GHz.
-  double freq_ghz = 2.0;
+  double freq_ghz = LinkBudget{}.freq_ghz;
   /// UAV transmit power on the access link, dBm.
-  double access_tx_power_dbm = 23.0;
+  double access_tx_power_dbm = LinkBudget{}.tx_power_dbm;
   /// UAV antenna gain, dBi.
   double uav_gain_dbi = 0.0;
   /// User antenna gain, dBi.
@@ -110,15 +115,17 @@ struct LinkConfig {
   /// Backhaul threshold tau_b: the UAV is connected at RSSI >= tau_b, dBm.
   double tau_backhaul_dbm = -90.0;
   /// Excess loss of the "constant" obstruction model, dB.
-  double constant_nlos_db = 20.0;
+  double constant_nlos_db = LinkModel{}.constant_nlos_db;
   /// Terrain profile spacing for diffraction, in cells (<= 0.5).
-  double profile_step_cells = 0.5;
+  double profile_step_cells = LinkModel{}.profile_step_cells;
 };
 
 /// The CS-FUB candidate set P_t.
 struct CandidateConfig {
-  /// Horizontal grid spacing, m: a whole multiple of the terrain cell size. Grid
-  /// candidates sit at the centres of every (spacing/cell)-th region cell.
+  /// Horizontal grid spacing, m: a whole multiple of the terrain cell size, and the
+  /// region's width and height whole multiples of it. The region is tiled into blocks of
+  /// stride x stride cells (stride = spacing / cell) and a grid candidate sits at the
+  /// centre of each block: a cell centre for an odd stride, a cell corner for an even one.
   double spacing_m = 400.0;
   /// Altitude levels above the surface, m, each within the UAV altitude limits.
   std::vector<double> altitudes_agl_m = {60.0, 120.0, 240.0};
@@ -140,7 +147,7 @@ struct TerrainConfig {
 /// A complete scenario.
 struct Scenario {
   /// Short name, used in outputs.
-  std::string name = "lough-derg";
+  std::string name = kDefaultScenarioName;
   RegionConfig region;
   BaseStationConfig bs;
   UsersConfig users;

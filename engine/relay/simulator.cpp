@@ -88,10 +88,7 @@ Simulator::Simulator(const RelayWorld& world, const UserTrajectories& users)
                      std::to_string(world.scenario().users.count));
 }
 
-std::span<const Point3> Simulator::users_now() const {
-  return {users_.positions.data() + static_cast<std::size_t>(t_) * users_.users,
-          static_cast<std::size_t>(users_.users)};
-}
+std::span<const Point3> Simulator::users_now() const { return users_.step(t_); }
 
 LinkSnapshot Simulator::observe() const { return evaluate_links(world_, world_.uav_position(uav_), users_now()); }
 

@@ -6,6 +6,8 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "propagation/free_space.h"
+#include "propagation/rma_av.h"
 #include "relay/csfub.h"
 #include "relay/csfub_output.h"
 #include "relay/mobility.h"
@@ -27,9 +29,7 @@ UserTrajectories standing_users(const RelayWorld& w, const std::vector<Point2>& 
   return t;
 }
 
-std::span<const Point3> users_at(const UserTrajectories& t, int k) {
-  return {t.positions.data() + static_cast<std::size_t>(k) * t.users, static_cast<std::size_t>(t.users)};
-}
+std::span<const Point3> users_at(const UserTrajectories& t, int k) { return t.step(k); }
 
 TEST(CsfubKnown, ThreeUsersCloseTogetherUnderOpenSkyAreAllServed) {
   TerrainStack t = test::flat_terrain(20, 20);
@@ -100,6 +100,87 @@ TEST(CsfubKnown, RidgeBlocksTheBaseStationFromTheFarValley) {
   const CsfubResult r = CachedCsfub(w, cache).evaluate(users_at(users, 0));
   EXPECT_EQ(r.n_star, 1);
   EXPECT_EQ(r.served_mask, 0b10u);
+}
+
+TEST(CsfubBound, RangeBoundIsConservativeAndTightPerModel) {
+  // Just beyond the bound no geometry reaches tau_a; just inside, the best one does.
+  for (const char* model : {"knife-edge", "rma-av"}) {
+    Scenario s;
+    s.link.model = model;
+    for (double lc_db : {0.0, 12.0}) {
+      const double budget_db = s.link.access_tx_power_dbm - s.link.tau_access_dbm - lc_db;
+      const double r = access_range_bound_m(s, lc_db);
+      auto best_loss_db = [&](double d3) {
+        double best = free_space_loss_db(d3, s.link.freq_ghz);
+        if (s.link.model == "rma-av")
+          for (double h = 10.5; h <= 300.0; h += 0.5)
+            if (h < d3) best = std::min(best, rma_av_los_path_loss_db({std::sqrt(d3 * d3 - h * h), d3, h}, s.link.freq_ghz));
+        return best;
+      };
+      EXPECT_GT(best_loss_db(r), budget_db) << model;
+      EXPECT_LE(best_loss_db(r - 0.01), budget_db) << model;
+    }
+  }
+  // rma-av reaches 0.07 % farther than free space.
+  Scenario rma;
+  rma.link.model = "rma-av";
+  const double fs = access_range_bound_m(Scenario{}, 0.0);
+  EXPECT_NEAR(access_range_bound_m(rma, 0.0) / fs - 1.0, 0.00069, 0.00002);
+}
+
+TEST(CsfubBound, PrunedEqualsUnprunedForRmaAvAtA240mLevel) {
+  // Users A and B symmetric about the grid site X at 240 m, on open flat land; tau_a is
+  // set 0.003 dB below the RMa-AV LoS RSSI of X at both, so only X serves both, and the
+  // free-space range alone (without the margin) would prune X away.
+  const TerrainStack terrain = test::flat_terrain(22, 22);
+  Scenario s = test::scenario_on(terrain, 1);
+  s.link.model = "rma-av";
+  s.candidates.altitudes_agl_m = {240.0};
+  s.candidates.dynamic = false;
+  const RelayWorld probe_world(s, TerrainStack(terrain));
+  const GridSpec& g = probe_world.region();
+  const Point2 a = g.itm_from_cell(0, 0), x = g.itm_from_cell(8, 3), b = g.itm_from_cell(16, 6);
+  const double h_m = s.users.height_m;
+  const Point3 X = probe_world.above_surface(x.e_m, x.n_m, 240.0);
+  const double rssi = probe_world.access_rssi_dbm(X, probe_world.above_surface(a.e_m, a.n_m, h_m));
+  s.link.tau_access_dbm = rssi - 0.003;
+  const RelayWorld w(s, TerrainStack(terrain));
+  const std::vector<Point3> users{w.above_surface(a.e_m, a.n_m, h_m), w.above_surface(b.e_m, b.n_m, h_m)};
+  const double budget_db = s.link.access_tx_power_dbm - s.link.tau_access_dbm;
+  ASSERT_LT(free_space_range_m(budget_db, s.link.freq_ghz) + 1e-3, distance_3d_m(X, users[0]))
+      << "the test must sit in the window that FSPL alone would prune";
+  ASSERT_LE(distance_3d_m(X, users[0]), access_range_bound_m(s, 0.0));
+
+  // Unpruned: the simulator's own path serves both users from X.
+  const LinkSnapshot ref = evaluate_links(w, X, users);
+  ASSERT_TRUE(ref.backhaul_ok);
+  ASSERT_EQ(ref.served, 2);
+
+  const CsfubCache cache = CsfubCache::compute(w);
+  const CandidateGrid& grid = cache.grid();
+  const std::size_t ix = grid.index(grid.sites_grid.index(8, 3), 0);
+  const CsfubResult cached = CachedCsfub(w, cache).evaluate(users);
+  const CsfubResult exact = ExactCsfub(w).evaluate(users);
+  EXPECT_EQ(cached.n_star, 2);
+  EXPECT_EQ(exact.n_star, 2);
+  EXPECT_EQ(cached.candidate, static_cast<long long>(ix));
+  EXPECT_EQ(exact.candidate, static_cast<long long>(ix));
+
+  // Every access bit of the pruned cache equals the unpruned link evaluation.
+  std::size_t set = 0;
+  for (int row = 0; row < g.rows; ++row)
+    for (int col = 0; col < g.cols; ++col) {
+      const Point2 c = g.itm_from_cell(col, row);
+      const Point3 rx = w.above_surface(c.e_m, c.n_m, h_m);
+      const std::uint64_t* bits = cache.access_bits(g.index(col, row));
+      for (std::size_t i = 0; i < grid.size(); ++i) {
+        const Point2 p = grid.position(i);
+        const bool ok = w.access_ok(w.access_rssi_dbm(w.above_surface(p.e_m, p.n_m, grid.agl_m(i)), rx));
+        ASSERT_EQ(((bits[i / 64] >> (i % 64)) & 1u) != 0, ok) << "receiver (" << col << ", " << row << "), candidate " << i;
+        set += ok;
+      }
+    }
+  EXPECT_GT(set, 0u);
 }
 
 /// Synthetic hills, a lake, forest and a town; the region is 20 x 20 cells.
@@ -236,6 +317,61 @@ TEST(CsfubCacheFile, RoundTripResumeAndRejection) {
   HillWorld other(3, 800.0);
   EXPECT_THAT(load_error(file, *other.world), HasSubstr("another scenario"));
   EXPECT_THAT(load_error(dir / "missing.csfub", w), HasSubstr("cannot open"));
+}
+
+TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
+  HillWorld h;
+  const RelayWorld& w = *h.world;
+  test::TempDir dir;
+  CsfubPrecomputeOptions fresh;
+  fresh.out = dir / "fresh.csfub";
+  (void)CsfubCache::compute(w, fresh);
+  const std::vector<char> expect = read_bytes(fresh.out);
+
+  const auto file = dir / "c.csfub";
+  const auto side = dir / "c.csfub.partial";
+  CsfubPrecomputeOptions o;
+  o.out = file;
+  o.max_new_blocks = 4;
+  EXPECT_THROW((void)CsfubCache::compute(w, o), RunError);
+  const std::vector<char> good = read_bytes(side);
+  ASSERT_GT(good.size(), 1000u);
+  // A sidecar of the same scenario from a run that was interrupted elsewhere.
+  HillWorld other(3, 800.0);
+  const auto other_file = dir / "o.csfub";
+  CsfubPrecomputeOptions oo;
+  oo.out = other_file;
+  oo.max_new_blocks = 2;
+  EXPECT_THROW((void)CsfubCache::compute(*other.world, oo), RunError);
+  const std::vector<char> foreign = read_bytes(dir / "o.csfub.partial");
+
+  std::vector<char> flipped = good;
+  flipped[good.size() / 2] ^= 0x01;                                  // a bit flip inside a record
+  const std::vector<std::pair<std::string, std::vector<char>>> damaged{
+      {"half-written record", std::vector<char>(good.begin(), good.end() - 37)},
+      {"bit flip", flipped},
+      {"header only, cut", std::vector<char>(good.begin(), good.begin() + 50)},
+      {"not a sidecar", std::vector<char>(good.size(), 'x')},
+      {"another scenario's sidecar", foreign},
+      {"empty", {}},
+  };
+  o.max_new_blocks = 0;
+  o.resume = true;
+  for (const auto& [what, bytes] : damaged) {
+    write_bytes(side, bytes);
+    (void)CsfubCache::compute(w, o);
+    EXPECT_EQ(read_bytes(file), expect) << what;
+    EXPECT_FALSE(std::filesystem::exists(side)) << what;
+    std::filesystem::remove(file);
+  }
+  // A complete sidecar left by a run killed after the rename: the rerun rewrites the
+  // same bytes.
+  o.resume = false;
+  (void)CsfubCache::compute(w, o);
+  write_bytes(side, good);
+  o.resume = true;
+  (void)CsfubCache::compute(w, o);
+  EXPECT_EQ(read_bytes(file), expect);
 }
 
 TEST(CsfubOutputs, CsvGeoJsonAndFigure) {

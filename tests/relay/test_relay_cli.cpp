@@ -146,6 +146,22 @@ TEST(RelayCli, InvertedAltitudeLimits) {
   EXPECT_TRUE(f.outputs().empty());
 }
 
+TEST(RelayCli, StepsBeyondTheCapAreBadInput) {
+  CliFixture f;
+  const std::string s = f.write("ok.toml", "");
+  const auto r = test::run_skyrelay("-q scenario users --scenario " + s + " --steps 2147483647 --out " +
+                                    (f.dir / "u.csv").string());
+  expect_bad_input(r, "--steps: expected 1..1000000");
+  const auto r2 = test::run_skyrelay("-q csfub run --scenario " + s + " --steps 1000001 --out " +
+                                     (f.dir / "o.csv").string());
+  expect_bad_input(r2, "--steps: expected 1..1000000");
+  std::ofstream(f.dir / "long.toml") << "[uav]\nsteps = 2147483647\n";
+  const auto r3 = test::run_skyrelay("-q scenario users --scenario " + (f.dir / "long.toml").string() + " --out " +
+                                     (f.dir / "u.csv").string());
+  expect_bad_input(r3, "'uav.steps'");
+  EXPECT_TRUE(f.outputs().empty());
+}
+
 TEST(RelayCli, UnknownKeyNamesKeyAndFile) {
   CliFixture f;
   const std::string s = f.write("typo.toml", "[users]\nspeed_kmh = 36");

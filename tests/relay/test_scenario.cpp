@@ -19,6 +19,15 @@ std::string error_of(const std::string& toml) {
   return "";
 }
 
+std::string error_on_terrain(const Scenario& s, const TerrainStack& t) {
+  try {
+    validate_scenario_on_terrain(s, t);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(Scenario, EmptyFileGivesTheDocumentedDefaults) {
   const Scenario s = parse_scenario("", "empty.toml");
   const Scenario d;
@@ -72,6 +81,22 @@ TEST(Scenario, RejectsInvertedAltitudeLimitsAndBadValues) {
   EXPECT_THAT(error_of("[link]\nmodel = \"magic\"\n"), HasSubstr("link.model"));
 }
 
+TEST(Scenario, EpisodeLengthIsCapped) {
+  EXPECT_THAT(error_of("[uav]\nsteps = 2147483647\n"), HasSubstr("'uav.steps': expected 1..1000000"));
+  EXPECT_THAT(error_of("[uav]\nsteps = 1000001\n"), HasSubstr("uav.steps"));
+  EXPECT_THAT(error_of("[uav]\nsteps = 0\n"), HasSubstr("uav.steps"));
+  EXPECT_EQ(error_of("[uav]\nsteps = 1000000\n"), "");
+}
+
+TEST(Scenario, DefaultsComeFromTheLinkStructs) {
+  const Scenario s;
+  EXPECT_EQ(s.name, kDefaultScenarioName);
+  EXPECT_DOUBLE_EQ(s.link.freq_ghz, LinkBudget{}.freq_ghz);
+  EXPECT_DOUBLE_EQ(s.link.access_tx_power_dbm, LinkBudget{}.tx_power_dbm);
+  EXPECT_DOUBLE_EQ(s.link.constant_nlos_db, LinkModel{}.constant_nlos_db);
+  EXPECT_DOUBLE_EQ(s.link.profile_step_cells, LinkModel{}.profile_step_cells);
+}
+
 TEST(Scenario, ShippedScenariosParse) {
   for (const char* name : {"lough-derg", "wicklow"}) {
     const auto path = test::source_dir() / "assets" / "scenarios" / (std::string(name) + ".toml");
@@ -105,6 +130,29 @@ TEST(Scenario, RegionGridAndTerrainChecks) {
   Scenario spacing = s;
   spacing.candidates.spacing_m = 500;
   EXPECT_THROW(validate_scenario_on_terrain(spacing, t), InputError);
+
+  // Huge extents give InputError (compared in double, before any int cast).
+  for (double size : {1e12, 1e300, 400.0 * 3e9}) {
+    Scenario huge = s;
+    huge.region.width_m = size;
+    huge.region.height_m = size;
+    EXPECT_THAT(error_on_terrain(huge, t), HasSubstr("lies outside the terrain")) << size;
+  }
+  Scenario far = s;
+  far.region.centre_e_m = 1e15;
+  EXPECT_THAT(error_on_terrain(far, t), HasSubstr("lies outside the terrain"));
+
+  // The candidate blocks must tile the region: 16 cells is not a multiple of 3 (1200 m),
+  // and 17 cells (6800 m) leave no whole block.
+  Scenario partial_block = s;
+  partial_block.candidates.spacing_m = 1200;
+  EXPECT_THAT(error_on_terrain(partial_block, t), HasSubstr("key 'candidates.spacing_m'"));
+  Scenario no_site = s;
+  no_site.candidates.spacing_m = 6800;  // 17 cells > 16
+  EXPECT_THAT(error_on_terrain(no_site, t), HasSubstr("key 'candidates.spacing_m'"));
+  Scenario coarse = s;
+  coarse.candidates.spacing_m = 1600;  // 4 cells: 4 x 4 blocks
+  EXPECT_NO_THROW(validate_scenario_on_terrain(coarse, t));
 
   const TerrainStack water = test::flat_terrain(20, 20, 0.0, LandClass::kWater);
   EXPECT_THROW(validate_scenario_on_terrain(s, water), InputError);
