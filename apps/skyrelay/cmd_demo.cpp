@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 /// Options of `demo`.
 struct DemoOptions {
   std::string out_dir = "skyrelay-demo";  ///< folder for every output
-  std::string scenario = "lough-derg";    ///< scenario file or built-in name
+  std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   std::optional<std::string> data_dir;    ///< data folder (default: the search path)
   std::uint64_t seed = 1;                 ///< user trajectory seed of the episode
   double uav_agl_m = CoverageOptions{}.tx_agl_m;  ///< UAV height of the coverage raster, m above ground
