@@ -7,6 +7,7 @@
 // scenario centred on it.
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -32,7 +33,10 @@ struct DemoOptions {
   std::string out_dir = "skyrelay-demo";  ///< folder for every output
   std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
   std::optional<std::string> data_dir;    ///< data folder (default: the search path)
-  std::uint64_t seed = 1;                 ///< user trajectory seed of the episode
+  /// User trajectory seed of the episode drawn in the figure. Episodes of the default
+  /// scenario are often all-full or all-none; seed 6 shows all three classes.
+  std::uint64_t seed = 6;
+  int breakdown_episodes = 20;            ///< seeded episodes (1..N) of the reported breakdown
   double uav_agl_m = CoverageOptions{}.tx_agl_m;  ///< UAV height of the coverage raster, m above ground
   bool synthetic = false;                 ///< force the synthetic terrain
 };
@@ -152,6 +156,18 @@ void run_demo(const DemoOptions& o) {
                "({:.2f} us/step) -> {}",
                ep.steps.size(), o.seed, 100 * b[2] / n, 100 * b[1] / n, 100 * b[0] / n, 1e6 * ep_s / n,
                (out / "csfub.csv").string());
+  // The feasibility breakdown over many episodes (seeds 1..N), as `csfub breakdown` gives it.
+  std::array<std::size_t, 3> total{};
+  for (int k = 1; k <= o.breakdown_episodes; ++k) {
+    const UserTrajectories u = generate_user_trajectories(scenario, world.terrain(), static_cast<std::uint64_t>(k));
+    const auto bk = run_csfub_cached(cached, u, -1, nullptr).breakdown();
+    for (int c = 0; c < 3; ++c) total[c] += bk[c];
+  }
+  const double steps_total = static_cast<double>(total[0] + total[1] + total[2]);
+  if (steps_total > 0)
+    spdlog::info("demo: CS-FUB breakdown over {} episodes (seeds 1-{}): full {:.1f} %, partial {:.1f} %, none {:.1f} %",
+                 o.breakdown_episodes, o.breakdown_episodes, 100 * total[2] / steps_total,
+                 100 * total[1] / steps_total, 100 * total[0] / steps_total);
   spdlog::info("demo: done in {:.1f} s; outputs in {}/", seconds_since(t_all), o.out_dir);
 }
 
@@ -163,7 +179,9 @@ CommandRegistrar reg(90, [](CLI::App& root) {
   cmd->add_option("--out-dir", o->out_dir, "Folder for every output (created if missing)");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
   cmd->add_option("--data", o->data_dir, "Data folder (default: the data search path, see docs/terrain.md)");
-  cmd->add_option("--seed", o->seed, "User trajectory seed of the CS-FUB episode");
+  cmd->add_option("--seed", o->seed, "User trajectory seed of the CS-FUB episode and figure");
+  cmd->add_option("--episodes", o->breakdown_episodes, "Seeded episodes (1..N) of the reported breakdown (0: none)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--uav-agl", o->uav_agl_m, "UAV height above ground for the coverage raster, m");
   cmd->add_flag("--synthetic", o->synthetic, "Use the seeded synthetic terrain instead of real data");
   cmd->callback([o] {
