@@ -31,6 +31,7 @@
 #include "raycast/los_scene.h"
 #include "terrain/prepare.h"
 #include "terrain/synthetic.h"
+#include "bench_terrain.h"
 
 namespace {
 
@@ -39,29 +40,7 @@ using namespace skyrelay;
 /// Lough Derg, the default scenario centre (ITM), used as the raster transmitter.
 constexpr Point2 kTxSite{583'200.0, 688'800.0};
 
-const TerrainStack& bench_terrain() {
-  static const TerrainStack stack = [] {
-    try {
-      PrepareOptions o;
-      o.data_dir = find_data_dir(std::nullopt);
-      const auto cache = std::filesystem::temp_directory_path() / "skyrelay-bench-cache";
-      std::filesystem::create_directories(cache);
-      auto r = prepare_terrain_cached(o, cache / "ireland_400m.tif");
-      std::fprintf(stderr, "terrain: Ireland stack %dx%d (%s)\n", r.stack.grid.cols, r.stack.grid.rows,
-                   r.reused ? "cached" : "prepared");
-      return std::move(r.stack);
-    } catch (const std::exception& e) {
-      SyntheticTerrainOptions so;
-      so.cols = 950;
-      so.rows = 1200;
-      so.west_m = 400'000.0;
-      so.north_m = 980'000.0;
-      std::fprintf(stderr, "terrain: synthetic %dx%d (Ireland data unavailable: %s)\n", so.cols, so.rows, e.what());
-      return make_synthetic_terrain(so);
-    }
-  }();
-  return stack;
-}
+using bench::bench_terrain;
 
 /// One scene per thread count (the count is a scene option), built once.
 const LosScene& scene(int threads) {

@@ -20,30 +20,11 @@
 #include "terrain/gdal_env.h"
 #include "terrain/prepare.h"
 #include "terrain/synthetic.h"
+#include "bench_terrain.h"
 
 using namespace skyrelay;
 
 namespace {
-
-TerrainStack load_terrain() {
-  try {
-    PrepareOptions o;
-    o.data_dir = find_data_dir(std::nullopt);
-    const auto cache = std::filesystem::temp_directory_path() / "skyrelay-bench-cache";
-    std::filesystem::create_directories(cache);
-    auto r = prepare_terrain_cached(o, cache / "ireland_400m.tif");
-    std::printf("terrain: Ireland stack %dx%d, 400 m\n", r.stack.grid.cols, r.stack.grid.rows);
-    return std::move(r.stack);
-  } catch (const std::exception& e) {
-    SyntheticTerrainOptions so;
-    so.cols = 950;
-    so.rows = 1200;
-    so.west_m = 400'000.0;
-    so.north_m = 980'000.0;
-    std::printf("terrain: synthetic %dx%d (Ireland data unavailable: %s)\n", so.cols, so.rows, e.what());
-    return make_synthetic_terrain(so);
-  }
-}
 
 double median_ms(int repeats, const std::function<void()>& f) {
   std::vector<double> ms;
@@ -64,7 +45,7 @@ int main(int argc, char** argv) {
   const double obs_agl_m = argc > 3 ? std::atof(argv[3]) : 50.0;
   const double rx_agl_m = 1.5;
   const double k = kStandardK;
-  const TerrainStack t = load_terrain();
+  const TerrainStack& t = bench::bench_terrain();
   const GridSpec& g = t.grid;
   const auto cell = g.cell_from_itm(583'200.0, 688'800.0).value_or(CellIndex{g.cols / 2, g.rows / 2});
   const Point2 o = g.itm_from_cell(cell.col, cell.row);

@@ -33,13 +33,7 @@ void halo_text(cv::Mat& img, const std::string& s, cv::Point at, double scale) {
   cv::putText(img, s, at, kFont, scale, kInk, 1, cv::LINE_AA);
 }
 
-std::string fixed(double v, int digits) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(digits);
-  os << v;
-  return os.str();
-}
+using render::fixed;
 
 /// A "nice" length (1, 2 or 5 times a power of ten) close to target_m.
 double nice_length_m(double target_m) {

@@ -28,13 +28,7 @@ int episode_steps(const UserTrajectories& users, int steps) {
   return steps;
 }
 
-std::string fixed(double v, int digits) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(digits);
-  os << v;
-  return os.str();
-}
+using render::fixed;
 
 const cv::Scalar kInk(30, 30, 30);
 const cv::Scalar kPaper(255, 255, 255);

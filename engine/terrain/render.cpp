@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 #include <vector>
 
 #include "core/atomic_file.h"
@@ -31,6 +32,14 @@ std::string render::ascii(const std::string& s) {
     }
   }
   return out;
+}
+
+std::string render::fixed(double v, int digits) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
 }
 
 double render::nice_length_m(double max_m) {

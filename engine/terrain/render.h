@@ -39,6 +39,9 @@ std::string ascii(const std::string& text);
 /// `max_m` is finite and > 0.
 double nice_length_m(double max_m);
 
+/// `v` printed in fixed notation with `digits` decimals (figure labels).
+std::string fixed(double v, int digits);
+
 }  // namespace render
 
 /// Display colour (BGR) of a land-cover class.
