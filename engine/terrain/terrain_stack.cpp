@@ -134,6 +134,14 @@ TerrainStack load_terrain_stack(const fs::path& path) {
   if (gt[2] != 0 || gt[4] != 0 || gt[1] <= 0 || gt[5] >= 0 || std::abs(gt[1] + gt[5]) > 1e-9 * gt[1])
     throw InputError(name + ": expected a north-up grid with square cells");
 
+  // A corrupt or hostile header can declare a raster far larger than the file; refuse it
+  // before allocating (the whole island at 100 m is about 1.1e8 cells).
+  const double cells = static_cast<double>(ds->GetRasterXSize()) * ds->GetRasterYSize();
+  if (cells > static_cast<double>(kMaxStackCells))
+    throw InputError(name + ": raster of " + std::to_string(ds->GetRasterXSize()) + " x " +
+                     std::to_string(ds->GetRasterYSize()) + " cells exceeds the limit of " +
+                     std::to_string(kMaxStackCells) + " cells");
+
   TerrainStack s;
   s.grid.west_m = gt[0];
   s.grid.north_m = gt[3];

@@ -1,6 +1,7 @@
 #pragma once
 // The terrain stack: elevation, land-cover class and DEM source on one north-up grid
 // in a projected CRS (EPSG:2157 by default), as built by `skyrelay terrain prepare`.
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -50,6 +51,9 @@ struct TerrainStack {
   /// Stable hash of grid + arrays, used as a cache key by later stages.
   [[nodiscard]] std::string content_hash() const;
 };
+
+/// Largest stack load_terrain_stack() accepts, in cells (about 5 GB of arrays).
+inline constexpr std::size_t kMaxStackCells = 400'000'000;
 
 /// Reads a terrain stack GeoTIFF written by write_terrain_stack(). Throws InputError
 /// (naming the file) if it is missing, not a GeoTIFF, not georeferenced, has fewer than

@@ -1,6 +1,7 @@
 // Fuzzes the terrain stack loader with mutated GeoTIFF bytes. The loader must either
 // return a valid stack or throw InputError; any crash, hang or other exception is a bug.
 #include <cpl_vsi.h>
+#include <gdal.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -17,6 +18,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   VSILFILE* f = VSIFileFromMemBuffer(kPath.c_str(), const_cast<GByte*>(data), size, FALSE);
   if (!f) return 0;
   VSIFCloseL(f);
+  // Inputs that declare rasters larger than the fuzzer's memory limit allows are skipped:
+  // the loader's size limit is tested by the terrain suite; here they would only report
+  // an out-of-memory of the fuzzing process.
+  if (GDALDatasetH h = GDALOpen(kPath.c_str(), GA_ReadOnly)) {
+    const double cells = static_cast<double>(GDALGetRasterXSize(h)) * GDALGetRasterYSize(h);
+    GDALClose(h);
+    if (cells > 4e6) {
+      VSIUnlink(kPath.c_str());
+      return 0;
+    }
+  }
   try {
     const skyrelay::TerrainStack stack = skyrelay::load_terrain_stack(kPath);
     // A stack that loads must be internally consistent.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan+UBSan) and runs each for a bounded time
-# from its committed seed corpus. A crash fails the run; the crashing input is saved
+# from its committed seed corpus, with a fixed libFuzzer seed so CI runs repeat. A crash fails the run; the crashing input is saved
 # under build-fuzz/crashes/ and should be committed to tests/fuzz/regressions/<target>/
 # after the fix. Usage: tests/fuzz/run.sh [seconds-per-target]
 set -euo pipefail
@@ -23,6 +23,6 @@ for t in $targets; do
   if [[ -d "$regress" ]] && compgen -G "$regress/*" >/dev/null; then
     "build-fuzz/tests/fuzz/$t" "$regress"/*
   fi
-  "build-fuzz/tests/fuzz/$t" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
+  "build-fuzz/tests/fuzz/$t" -seed=1 -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
     -artifact_prefix="build-fuzz/crashes/$t-" "$corpus" "$seeds"
 done

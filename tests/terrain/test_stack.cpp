@@ -6,7 +6,12 @@
 #include <cstdlib>
 #include <fstream>
 
+#include <cpl_string.h>
+#include <gdal.h>
+#include <ogr_srs_api.h>
+
 #include "core/error.h"
+#include "terrain/gdal_env.h"
 #include "core/units.h"
 #include "raster_fixtures.h"
 #include "terrain/class_table.h"
@@ -89,6 +94,36 @@ TEST(TerrainStackHash, ChangesWithAnyCellAndSurvivesARoundTrip) {
   s.elevation_m[17] += 0.5f;
   EXPECT_NE(s.content_hash(), h);
   EXPECT_EQ(test::list_dir(dir.path()).size(), 1u) << "no temporary file left";
+}
+
+TEST(TerrainStackLoad, RefusesRastersLargerThanTheLimitBeforeAllocating) {
+  test::TempDir dir;
+  const fs::path path = dir / "huge.tif";
+  {
+    // A sparse GeoTIFF: a valid header declaring 30000 x 20000 cells, almost no bytes.
+    ensure_gdal_ready();
+    char** opts = nullptr;
+    opts = CSLSetNameValue(opts, "SPARSE_OK", "TRUE");
+    opts = CSLSetNameValue(opts, "TILED", "YES");
+    GDALDatasetH ds = GDALCreate(GDALGetDriverByName("GTiff"), path.c_str(), 30000, 20000, 3, GDT_Float32, opts);
+    CSLDestroy(opts);
+    ASSERT_NE(ds, nullptr);
+    double gt[6] = {400000.0, 400.0, 0.0, 980000.0, 0.0, -400.0};
+    GDALSetGeoTransform(ds, gt);
+    OGRSpatialReferenceH srs = OSRNewSpatialReference(nullptr);
+    OSRImportFromEPSG(srs, 2157);
+    GDALSetSpatialRef(ds, srs);
+    OSRDestroySpatialReference(srs);
+    GDALClose(ds);
+  }
+  ASSERT_LT(fs::file_size(path), 10'000'000u);
+  try {
+    (void)load_terrain_stack(path);
+    FAIL() << "a 6e8-cell raster was loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("exceeds the limit"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("huge.tif"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TerrainStackLoad, RejectsBadFilesWithOneLineNamingTheFile) {
