@@ -12,7 +12,7 @@
 
 namespace skyrelay {
 
-/// One coverage computation. Defaults: a UAV access transmitter (DESIGN §2).
+/// One coverage computation. Defaults: a UAV access transmitter (docs/propagation.md).
 struct CoverageOptions {
   Point2 tx_itm;               ///< transmitter position in the terrain CRS, m
   double tx_agl_m = 120.0;     ///< transmitter height above the surface, m
@@ -39,7 +39,7 @@ void validate_coverage_options(const CoverageOptions& options, const TerrainStac
 
 /// Look of the coverage PNG.
 struct CoverageFigureOptions {
-  double contour_dbm = -90.0;     ///< RSSI threshold drawn as a contour (tau_a, DESIGN §2), dBm
+  double contour_dbm = -90.0;     ///< RSSI threshold drawn as a contour (tau_a), dBm
   double rssi_min_dbm = -130.0;   ///< RSSI at the bottom of the colour scale, dBm
   double rssi_max_dbm = -50.0;    ///< RSSI at the top of the colour scale, dBm
   double relief_exaggeration = 3.0;  ///< vertical exaggeration of the hillshade (z factor)

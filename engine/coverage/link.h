@@ -30,7 +30,7 @@ const char* obstruction_model_name(ObstructionModel m);
 /// minimum_path_loss_db(path_loss_family(model), distance_3d_m(tx, rx), freq_ghz).
 PathLossFamily path_loss_family(ObstructionModel m);
 
-/// Radio parameters of one link. Defaults are the access link of DESIGN §2.
+/// Radio parameters of one link. Defaults are the access link (docs/propagation.md).
 struct LinkBudget {
   double tx_power_dbm = 23.0;  ///< transmit power, dBm
   double tx_gain_dbi = 0.0;    ///< transmit antenna gain, dBi
@@ -39,7 +39,7 @@ struct LinkBudget {
 };
 
 /// Accepted range of LinkModel::profile_step_cells, cells: the upper bound keeps at least
-/// two samples per cell (DESIGN: "<= half a cell"); the lower bound keeps the sample
+/// two samples per cell (the design rule: "<= half a cell"); the lower bound keeps the sample
 /// count of a profile proportionate (at 0.01 a 100 km path over 400 m cells has 25 000).
 inline constexpr double kMinProfileStepCells = 0.01;
 inline constexpr double kMaxProfileStepCells = 0.5;

@@ -1,5 +1,5 @@
 #pragma once
-// Land-cover (clutter) loss at the ground terminal, by land-cover class (DESIGN §2).
+// Land-cover (clutter) loss at the ground terminal, by land-cover class (docs/propagation.md).
 // The documented source of the values is assets/landcover_loss.csv; the in-class
 // defaults below hold the same values (a test keeps the two equal), so code that never
 // loads the file gets the documented table, and a user table overrides it.

@@ -14,7 +14,7 @@
 
 namespace skyrelay {
 
-/// Options of the LOS scene. Defaults are the project's defaults (DESIGN §2).
+/// Options of the LOS scene. Defaults are the project's defaults (docs/propagation.md).
 struct LosOptions {
   /// Effective Earth-radius factor k. 4/3 is the standard atmosphere;
   /// +infinity means a flat Earth (no curvature).

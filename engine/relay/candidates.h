@@ -1,5 +1,5 @@
 #pragma once
-// The CS-FUB candidate set P_t (DESIGN §4): a fixed grid over the region at a few
+// The CS-FUB candidate set P_t (docs/csfub.md): a fixed grid over the region at a few
 // altitude levels, plus per-step points above the users, their centroid and the centre
 // of their minimum enclosing circle.
 #include <cstddef>

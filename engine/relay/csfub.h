@@ -1,5 +1,5 @@
 #pragma once
-// The candidate-set feasibility upper bound (CS-FUB, DESIGN §4):
+// The candidate-set feasibility upper bound (CS-FUB, docs/csfub.md):
 //   N_srv(p, t) = sum_u 1[AccessOK(u, p, t) and BackhaulOK(p)],  N*(t) = max_{p in P_t} N_srv(p, t).
 //
 // Two evaluators share one definition:

@@ -1,6 +1,6 @@
 #pragma once
 // User mobility: seeded random-waypoint walks over the land cells of the region,
-// pre-generated for a whole episode and independent of the UAV (DESIGN §3).
+// pre-generated for a whole episode and independent of the UAV (docs/csfub.md).
 #include <cstdint>
 #include <filesystem>
 #include <span>

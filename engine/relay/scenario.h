@@ -1,6 +1,6 @@
 #pragma once
 // A relay scenario: operating region, base station, users, UAV, link model, candidate
-// grid and terrain reference (DESIGN §3-§4). Every default lives in the structs below and
+// grid and terrain reference (docs/csfub.md). Every default lives in the structs below and
 // nowhere else; a scenario TOML file (assets/scenarios/*.toml) overrides them.
 #include <filesystem>
 #include <optional>
@@ -96,7 +96,7 @@ struct UavConfig {
   double start_agl_m = 120.0;
 };
 
-/// Radio model and service thresholds (DESIGN §2).
+/// Radio model and service thresholds (docs/propagation.md).
 struct LinkConfig {
   /// Obstruction model: "knife-edge", "deygout", "constant" or "rma-av".
   std::string model = "knife-edge";
