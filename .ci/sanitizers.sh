@@ -18,23 +18,44 @@ cmake --build build-asan --parallel "$jobs"
 stage "ASan+UBSan tests"
 ctest --test-dir build-asan --output-on-failure ${ASAN_EXCLUDE:+-E "$ASAN_EXCLUDE"}
 
-# ThreadSanitizer is opt-in (SKYRELAY_CI_TSAN=1), and not part of the default CI run:
-# Debian's libtbb is not built with TSan, so TSan cannot see the happens-before edges of
-# TBB's task hand-off and reports every parallel_for body as racing with the thread that
-# set up its data (hundreds of reports per suite, all inside TBB's scheduling or at the
-# first access of a body). An instrumented oneTBB, or TSan annotations at each parallel
-# region, is needed before these reports can separate real races from that noise.
-if [[ "${SKYRELAY_CI_TSAN:-0}" == "1" ]]; then
-  stage "TSan build (LOS and threading tests)"
-  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+# ThreadSanitizer: the LOS, coverage, CS-FUB and threading tests, once.
+# Debian's libtbb and libembree3 are not built with TSan; engine/core/parallel.h gives TSan
+# the fork/join edges of every parallel loop and .ci/tsan.supp drops what is left of TBB's
+# and GDAL's internals (each entry says why). A canary with a deliberate race between two
+# loop tasks must still be reported, so the suppressions cannot silently hide a body's race.
+# history_size=7 (the largest) keeps both stacks of a report restorable, so that an entry
+# of tsan.supp can match TBB's side of a race on recycled memory.
+# Processes run with address-space randomisation off (setarch -R): TSan's fixed memory
+# layout fails on kernels with high mmap randomisation.
+# Set SKYRELAY_CI_TSAN=0 to skip this stage.
+if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
+  stage "TSan build"
+  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=7:suppressions=$PWD/.ci/tsan.supp"
+  norandom=(setarch "$(uname -m)" -R)
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSKYRELAY_SANITIZE=thread -DSKYRELAY_BUILD_BENCHMARKS=OFF -DSKYRELAY_BUILD_LEARNING=OFF >/dev/null
-  cmake --build build-tsan --parallel "$jobs" --target skyrelay_raycast_tests skyrelay_coverage_tests
+  cmake --build build-tsan --parallel "$jobs" --target skyrelay_tsan_canary skyrelay_core_tests \
+    skyrelay_raycast_tests skyrelay_coverage_tests skyrelay_relay_tests skyrelay_cli_tests
+  stage "TSan canary (must report a race)"
+  if "${norandom[@]}" build-tsan/tests/skyrelay_tsan_canary >build-tsan/canary.log 2>&1; then
+    cat build-tsan/canary.log; echo "ci: TSan missed the canary's race"; exit 1
+  fi
+  if ! grep -q "SUMMARY: ThreadSanitizer: data race .*race_canary.cpp" build-tsan/canary.log; then
+    cat build-tsan/canary.log; echo "ci: the canary failed without the expected TSan report"; exit 1
+  fi
+  echo "canary: TSan reported the race in race_canary.cpp, as it must"
   stage "TSan tests"
-  for t in raycast coverage; do
-    echo "--- tsan: skyrelay_${t}_tests"
-    "build-tsan/tests/$t/skyrelay_${t}_tests" --gtest_brief=1
-  done
+  tsan_suite() {  # <suite> [gtest filter]
+    local t1; t1=$(date +%s)
+    echo "--- tsan: skyrelay_$1_tests ${2:+(--gtest_filter=$2)}"
+    "${norandom[@]}" "build-tsan/tests/$1/skyrelay_$1_tests" --gtest_brief=1 ${2:+--gtest_filter="$2"}
+    echo "--- tsan: skyrelay_$1_tests passed in $(( $(date +%s) - t1 )) s"
+  }
+  tsan_suite core 'Parallel*'
+  tsan_suite raycast
+  tsan_suite coverage
+  tsan_suite relay
+  tsan_suite cli 'Determinism*'  # runs the TSan-built CLI with --threads 1 and 2
 fi
 
 stage "fuzzing"

@@ -17,3 +17,9 @@ foreach(suite core terrain propagation raycast coverage relay cli)
     add_subdirectory(${suite})
   endif()
 endforeach()
+
+# ThreadSanitizer canary (see tests/tsan/race_canary.cpp): only in a TSan configuration.
+if(SKYRELAY_SANITIZE MATCHES "thread")
+  add_executable(skyrelay_tsan_canary tsan/race_canary.cpp)
+  target_link_libraries(skyrelay_tsan_canary PRIVATE skyrelay::core)
+endif()

@@ -1,4 +1,5 @@
-# core: units, geometry types, errors, atomic outputs, hashing, progress interface.
+# core: units, geometry types, errors, atomic outputs, hashing, progress interface,
+# parallel loops (TBB with ThreadSanitizer annotations).
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/core/version.h @ONLY)
-skyrelay_add_library(core PRIVATE_DEPS OpenSSL::Crypto)
+skyrelay_add_library(core PUBLIC_DEPS TBB::tbb PRIVATE_DEPS OpenSSL::Crypto)
 target_include_directories(skyrelay_core PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)

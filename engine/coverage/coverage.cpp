@@ -1,13 +1,13 @@
 #include "coverage/coverage.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <oneapi/tbb/blocked_range.h>
 
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace skyrelay {
 
@@ -61,7 +61,7 @@ CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOption
   progress_begin(progress, "coverage RSSI", static_cast<std::size_t>(grid.rows));
   // Rows are independent; small grains keep both cores busy near the transmitter, where
   // NLOS profiles are short, and far from it, where they are long.
-  tbb::parallel_for(tbb::blocked_range<int>(0, grid.rows, 4), [&](const tbb::blocked_range<int>& rows) {
+  parallel::for_range(tbb::blocked_range<int>(0, grid.rows, 4), [&](const tbb::blocked_range<int>& rows) {
     for (int r = rows.begin(); r < rows.end(); ++r) {
       for (int c = 0; c < grid.cols; ++c) {
         const std::size_t i = grid.index(c, r);

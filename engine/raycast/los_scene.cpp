@@ -21,9 +21,7 @@
 #include <xmmintrin.h>
 
 #include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
-#include <oneapi/tbb/parallel_sort.h>
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
@@ -37,6 +35,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "raycast/embree_check.h"
 
 namespace skyrelay {
@@ -163,7 +162,7 @@ struct LosScene::Impl {
   template <class F>
   void run_parallel(F&& f) const {
     if (arena)
-      arena->execute(f);
+      parallel::in_arena(*arena, f);
     else
       f();
   }
@@ -237,7 +236,7 @@ LosScene::LosScene(const TerrainStack& terrain, const LosOptions& options)
 
   {
     FpModeGuard fp;
-    tbb::parallel_for(0, g.rows, [&](int r) {
+    parallel::for_each_index(0, g.rows, [&](int r) {
       for (int c = 0; c < g.cols; ++c) {
         const float h = terrain.elevation_at(c, r);
         if (!std::isfinite(h))
@@ -316,10 +315,10 @@ void LosScene::visible_batch(std::span<const Segment> segs, std::span<std::uint8
     const GridSpec& g = im.terrain->grid;
     std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
     im.run_parallel([&] {
-      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+      parallel::for_each_index(std::size_t{0}, n, [&](std::size_t i) {
         keyed[i] = {morton_key(g, segs[i].a), static_cast<std::uint32_t>(i)};
       });
-      tbb::parallel_sort(keyed.begin(), keyed.end());
+      parallel::sort(keyed.begin(), keyed.end());
     });
     order.resize(n);
     for (std::size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
@@ -344,7 +343,7 @@ void LosScene::visible_batch(std::span<const Segment> segs, std::span<std::uint8
   if (n_blocks <= 1) {
     body(tbb::blocked_range<std::size_t>(0, n_blocks));
   } else {
-    im.run_parallel([&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks), body); });
+    im.run_parallel([&] { parallel::for_range(tbb::blocked_range<std::size_t>(0, n_blocks), body); });
   }
 }
 
@@ -445,7 +444,7 @@ void LosScene::visible_raster(const Point3& tx, double rx_agl_m, double radius_m
     }
   };
   im.run_parallel([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, n_chunks, 1), body, tbb::simple_partitioner());
+    parallel::for_range(tbb::blocked_range<int>(0, n_chunks, 1), body, tbb::simple_partitioner());
   });
 }
 

@@ -5,8 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include <oneapi/tbb/blocked_range.h>
 
 #include <algorithm>
 #include <atomic>
@@ -18,6 +17,7 @@
 #include <mutex>
 
 #include "core/atomic_file.h"
+#include "core/parallel.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/version.h"
@@ -375,7 +375,7 @@ CsfubCache CsfubCache::compute(const RelayWorld& world, const CsfubPrecomputeOpt
 
   progress_begin(progress, "CS-FUB precompute", todo.size());
   std::mutex store_mutex;
-  tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t j) {
+  parallel::for_each_index(std::size_t{0}, todo.size(), [&](std::size_t j) {
     std::vector<std::uint64_t> words;
     const std::uint64_t bh = compute_block(world, c.grid_, rx, todo[j], words);
     if (partial) partial->append(todo[j], bh, words);
@@ -569,7 +569,7 @@ ExactCsfub::ExactCsfub(const RelayWorld& world)
     : world_(world), grid_(CandidateGrid::from_scenario(world.scenario(), world.region())) {
   positions_.resize(grid_.size());
   backhaul_.resize(grid_.size());
-  tbb::parallel_for(std::size_t{0}, grid_.size(), [&](std::size_t i) {
+  parallel::for_each_index(std::size_t{0}, grid_.size(), [&](std::size_t i) {
     const Point2 p = grid_.position(i);
     positions_[i] = world_.above_surface(p.e_m, p.n_m, grid_.agl_m(i));
     backhaul_[i] = world_.backhaul_ok(world_.backhaul_rssi_dbm(positions_[i])) ? 1 : 0;
@@ -627,7 +627,7 @@ CsfubResult ExactCsfub::evaluate(std::span<const Point3> users) const {
   world_.scene().visible_batch(segs, los);
   const double tau_a = s.link.tau_access_dbm;
   std::vector<std::uint8_t> ok(segs.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
+  parallel::for_range(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
     for (std::size_t j = br.begin(); j != br.end(); ++j)
       ok[j] = world_.access_links()
                   .evaluate_known_los(segs[j].a, segs[j].b, los[j] != 0, world_.access_budget())

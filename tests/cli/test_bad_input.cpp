@@ -94,7 +94,9 @@ TEST_P(BadInputTest, FailsCleanly) {
       ++error_lines;
       if (error_line.empty()) error_line = line;
     }
-  if (c.exit_code != 1) EXPECT_EQ(error_lines, 1) << r.output;
+  if (c.exit_code != 1) {
+    EXPECT_EQ(error_lines, 1) << r.output;
+  }
   RecordProperty("exit_code", r.exit_code);
   RecordProperty("message", error_line);
   EXPECT_TRUE(std::regex_search(error_line, std::regex(c.message, std::regex::icase)))
@@ -188,7 +190,7 @@ TEST(DiskFull, PngWriteFailsCleanly) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Matrix, BadInputTest, ::testing::ValuesIn(kCases),
-                         [](const auto& info) { return info.param.name; });
+                         [](const auto& case_info) { return case_info.param.name; });
 
 }  // namespace
 }  // namespace skyrelay::test
