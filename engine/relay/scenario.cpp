@@ -150,6 +150,180 @@ std::string pair_text(const Point2& p) {
   return s;
 }
 
+// ---- the field table ---------------------------------------------------------------
+
+/// How a field takes part in reading and in the CS-FUB cache key.
+struct FieldUse {
+  /// The field changes what a CS-FUB cache holds (docs/csfub.md, "Cache"), so it is part
+  /// of csfub_cache_key_text.
+  bool cache_key = false;
+  /// +inf / -inf are valid values (k_factor = inf is a flat Earth).
+  bool allow_inf = false;
+};
+constexpr FieldUse kPlain{};
+constexpr FieldUse kKeyed{.cache_key = true};
+
+/// Every scenario field, once: its table, its key, the member it binds and how it is
+/// used. Parsing, printing and the cache key are visitors over this one list, so a new
+/// field is added here and nowhere else (besides its struct, default and doc comment).
+/// `S` is Scenario or const Scenario.
+template <class S, class Visitor>
+void for_each_field(S& s, Visitor& v) {
+  v.field("name", s.name, kPlain);
+  v.table("region");
+  v.field("centre_e_m", s.region.centre_e_m, kKeyed);
+  v.field("centre_n_m", s.region.centre_n_m, kKeyed);
+  v.field("width_m", s.region.width_m, kKeyed);
+  v.field("height_m", s.region.height_m, kKeyed);
+  v.table("bs");
+  v.field("e_m", s.bs.e_m, kKeyed);
+  v.field("n_m", s.bs.n_m, kKeyed);
+  v.field("mast_m", s.bs.mast_m, kKeyed);
+  v.field("tx_power_dbm", s.bs.tx_power_dbm, kKeyed);
+  v.field("gain_dbi", s.bs.gain_dbi, kKeyed);
+  v.table("users");
+  v.field("count", s.users.count, kPlain);
+  v.field("height_m", s.users.height_m, kKeyed);
+  v.field("speed_mps", s.users.speed_mps, kPlain);
+  v.field("pause_s", s.users.pause_s, kPlain);
+  v.field("start_radius_m", s.users.start_radius_m, kPlain);
+  v.field("start_itm", s.users.start_itm, kPlain);
+  v.table("uav");
+  v.field("step_e_m", s.uav.step_e_m, kPlain);
+  v.field("step_n_m", s.uav.step_n_m, kPlain);
+  v.field("step_z_m", s.uav.step_z_m, kPlain);
+  v.field("min_agl_m", s.uav.min_agl_m, kPlain);
+  v.field("max_agl_m", s.uav.max_agl_m, kPlain);
+  v.field("steps", s.uav.steps, kPlain);
+  v.field("dt_s", s.uav.dt_s, kPlain);
+  v.field("start_itm", s.uav.start_itm, kPlain);
+  v.field("start_agl_m", s.uav.start_agl_m, kPlain);
+  v.table("link");
+  v.field("model", s.link.model, kKeyed);
+  v.field("k_factor", s.link.k_factor, FieldUse{.cache_key = true, .allow_inf = true});
+  v.field("freq_ghz", s.link.freq_ghz, kKeyed);
+  v.field("access_tx_power_dbm", s.link.access_tx_power_dbm, kKeyed);
+  v.field("uav_gain_dbi", s.link.uav_gain_dbi, kKeyed);
+  v.field("user_gain_dbi", s.link.user_gain_dbi, kKeyed);
+  v.field("tau_access_dbm", s.link.tau_access_dbm, kKeyed);
+  v.field("tau_backhaul_dbm", s.link.tau_backhaul_dbm, kKeyed);
+  v.field("constant_nlos_db", s.link.constant_nlos_db, kKeyed);
+  v.field("profile_step_cells", s.link.profile_step_cells, kKeyed);
+  v.table("candidates");
+  v.field("spacing_m", s.candidates.spacing_m, kKeyed);
+  v.field("altitudes_agl_m", s.candidates.altitudes_agl_m, kKeyed);
+  v.field("dynamic", s.candidates.dynamic, kPlain);  // per-step candidates are never cached
+  v.table("terrain");  // the terrain enters the cache key through its content hash
+  v.field("stack", s.terrain.stack, kPlain);
+  v.field("margin_m", s.terrain.margin_m, kPlain);
+  v.end();
+}
+
+/// Reads a parsed TOML document into a Scenario (unknown keys rejected per table).
+class FieldReader {
+ public:
+  FieldReader(const toml::table& root, const std::string& origin) : top_(root, "", origin), origin_(origin) {}
+
+  void table(const std::string& name) {
+    close_table();
+    const toml::table* t = top_.table(name);
+    if (t) sub_.emplace(*t, name + ".", origin_);
+    in_table_ = true;
+  }
+  void end() {
+    close_table();
+    top_.reject_unknown();
+  }
+  void field(const std::string& key, double& out, FieldUse use) {
+    if (TableReader* r = current()) r->number(key, out, use.allow_inf);
+  }
+  void field(const std::string& key, int& out, FieldUse) {
+    if (TableReader* r = current()) r->integer(key, out);
+  }
+  void field(const std::string& key, bool& out, FieldUse) {
+    if (TableReader* r = current()) r->boolean(key, out);
+  }
+  void field(const std::string& key, std::string& out, FieldUse) {
+    if (TableReader* r = current()) r->string(key, out);
+  }
+  void field(const std::string& key, std::vector<double>& out, FieldUse) {
+    if (TableReader* r = current()) r->numbers(key, out);
+  }
+  void field(const std::string& key, std::optional<Point2>& out, FieldUse) {
+    if (TableReader* r = current()) r->point(key, out);
+  }
+  void field(const std::string& key, std::vector<Point2>& out, FieldUse) {
+    if (TableReader* r = current()) r->points(key, out);
+  }
+
+ private:
+  /// The reader of the table being visited; nullptr inside a table the file leaves out.
+  TableReader* current() {
+    if (!in_table_) return &top_;
+    return sub_ ? &*sub_ : nullptr;
+  }
+  void close_table() {
+    if (sub_) sub_->reject_unknown();
+    sub_.reset();
+  }
+
+  TableReader top_;
+  const std::string& origin_;
+  std::optional<TableReader> sub_;
+  bool in_table_ = false;
+};
+
+std::string value_text(double v) { return num(v); }
+std::string value_text(int v) { return std::to_string(v); }
+std::string value_text(bool v) { return v ? "true" : "false"; }
+std::string value_text(const std::string& v) { return quoted(v); }
+std::string value_text(const Point2& p) { return pair_text(p); }
+std::string value_text(const std::optional<Point2>& p) { return p ? pair_text(*p) : std::string("none"); }
+template <class T>
+std::string value_text(const std::vector<T>& v) {
+  std::string out(1, '[');
+  for (std::size_t i = 0; i < v.size(); ++i) out.append(i ? ", " : "").append(value_text(v[i]));
+  return out + "]";
+}
+
+/// Prints every field as TOML; optional fields that are unset (an empty start list, no
+/// UAV start) are left out, which parses back to the same unset value.
+class TomlWriter {
+ public:
+  explicit TomlWriter(std::ostringstream& o) : o_(o) {}
+  void table(const std::string& name) { o_ << "\n[" << name << "]\n"; }
+  void end() {}
+  template <class T>
+  void field(const std::string& key, const T& v, FieldUse) {
+    o_ << key << " = " << value_text(v) << "\n";
+  }
+  void field(const std::string& key, const std::optional<Point2>& v, FieldUse use) {
+    if (v) field(key, *v, use);
+  }
+  void field(const std::string& key, const std::vector<Point2>& v, FieldUse use) {
+    if (!v.empty()) field<std::vector<Point2>>(key, v, use);
+  }
+
+ private:
+  std::ostringstream& o_;
+};
+
+/// Prints the cache-keyed fields as "table.key = value" lines.
+class CacheKeyWriter {
+ public:
+  explicit CacheKeyWriter(std::ostringstream& o) : o_(o) {}
+  void table(const std::string& name) { prefix_ = name + "."; }
+  void end() {}
+  template <class T>
+  void field(const std::string& key, const T& v, FieldUse use) {
+    if (use.cache_key) o_ << prefix_ << key << " = " << value_text(v) << "\n";
+  }
+
+ private:
+  std::ostringstream& o_;
+  std::string prefix_;
+};
+
 void require(bool ok, const Scenario& s, const std::string& key, const std::string& expect) {
   if (!ok) {
     const std::string origin = s.source_file.empty() ? std::string("scenario") : s.source_file.string();
@@ -174,76 +348,8 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin)
     throw InputError(os.str());
   }
   Scenario s;
-  TableReader top(root, "", origin);
-  top.string("name", s.name);
-  if (const auto* t = top.table("region")) {
-    TableReader r(*t, "region.", origin);
-    r.number("centre_e_m", s.region.centre_e_m);
-    r.number("centre_n_m", s.region.centre_n_m);
-    r.number("width_m", s.region.width_m);
-    r.number("height_m", s.region.height_m);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("bs")) {
-    TableReader r(*t, "bs.", origin);
-    r.number("e_m", s.bs.e_m);
-    r.number("n_m", s.bs.n_m);
-    r.number("mast_m", s.bs.mast_m);
-    r.number("tx_power_dbm", s.bs.tx_power_dbm);
-    r.number("gain_dbi", s.bs.gain_dbi);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("users")) {
-    TableReader r(*t, "users.", origin);
-    r.integer("count", s.users.count);
-    r.number("height_m", s.users.height_m);
-    r.number("speed_mps", s.users.speed_mps);
-    r.number("pause_s", s.users.pause_s);
-    r.number("start_radius_m", s.users.start_radius_m);
-    r.points("start_itm", s.users.start_itm);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("uav")) {
-    TableReader r(*t, "uav.", origin);
-    r.number("step_e_m", s.uav.step_e_m);
-    r.number("step_n_m", s.uav.step_n_m);
-    r.number("step_z_m", s.uav.step_z_m);
-    r.number("min_agl_m", s.uav.min_agl_m);
-    r.number("max_agl_m", s.uav.max_agl_m);
-    r.integer("steps", s.uav.steps);
-    r.number("dt_s", s.uav.dt_s);
-    r.point("start_itm", s.uav.start_itm);
-    r.number("start_agl_m", s.uav.start_agl_m);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("link")) {
-    TableReader r(*t, "link.", origin);
-    r.string("model", s.link.model);
-    r.number("k_factor", s.link.k_factor, /*allow_inf=*/true);
-    r.number("freq_ghz", s.link.freq_ghz);
-    r.number("access_tx_power_dbm", s.link.access_tx_power_dbm);
-    r.number("uav_gain_dbi", s.link.uav_gain_dbi);
-    r.number("user_gain_dbi", s.link.user_gain_dbi);
-    r.number("tau_access_dbm", s.link.tau_access_dbm);
-    r.number("tau_backhaul_dbm", s.link.tau_backhaul_dbm);
-    r.number("constant_nlos_db", s.link.constant_nlos_db);
-    r.number("profile_step_cells", s.link.profile_step_cells);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("candidates")) {
-    TableReader r(*t, "candidates.", origin);
-    r.number("spacing_m", s.candidates.spacing_m);
-    r.numbers("altitudes_agl_m", s.candidates.altitudes_agl_m);
-    r.boolean("dynamic", s.candidates.dynamic);
-    r.reject_unknown();
-  }
-  if (const auto* t = top.table("terrain")) {
-    TableReader r(*t, "terrain.", origin);
-    r.string("stack", s.terrain.stack);
-    r.number("margin_m", s.terrain.margin_m);
-    r.reject_unknown();
-  }
-  top.reject_unknown();
+  FieldReader reader(root, origin);
+  for_each_field(s, reader);
   s.source_file = origin;
   validate_scenario(s);
   return s;
@@ -301,80 +407,16 @@ void validate_scenario(const Scenario& s) {
 std::string scenario_to_toml(const Scenario& s) {
   std::ostringstream o;
   o << "# skyrelay scenario (resolved: every field, defaults included)\n";
-  o << "name = " << quoted(s.name) << "\n\n";
-  o << "[region]\n"
-    << "centre_e_m = " << num(s.region.centre_e_m) << "\n"
-    << "centre_n_m = " << num(s.region.centre_n_m) << "\n"
-    << "width_m = " << num(s.region.width_m) << "\n"
-    << "height_m = " << num(s.region.height_m) << "\n\n";
-  o << "[bs]\n"
-    << "e_m = " << num(s.bs.e_m) << "\n"
-    << "n_m = " << num(s.bs.n_m) << "\n"
-    << "mast_m = " << num(s.bs.mast_m) << "\n"
-    << "tx_power_dbm = " << num(s.bs.tx_power_dbm) << "\n"
-    << "gain_dbi = " << num(s.bs.gain_dbi) << "\n\n";
-  o << "[users]\n"
-    << "count = " << s.users.count << "\n"
-    << "height_m = " << num(s.users.height_m) << "\n"
-    << "speed_mps = " << num(s.users.speed_mps) << "\n"
-    << "pause_s = " << num(s.users.pause_s) << "\n"
-    << "start_radius_m = " << num(s.users.start_radius_m) << "\n";
-  if (!s.users.start_itm.empty()) {
-    o << "start_itm = [";
-    for (std::size_t i = 0; i < s.users.start_itm.size(); ++i)
-      o << (i ? ", " : "") << pair_text(s.users.start_itm[i]);
-    o << "]\n";
-  }
-  o << "\n[uav]\n"
-    << "step_e_m = " << num(s.uav.step_e_m) << "\n"
-    << "step_n_m = " << num(s.uav.step_n_m) << "\n"
-    << "step_z_m = " << num(s.uav.step_z_m) << "\n"
-    << "min_agl_m = " << num(s.uav.min_agl_m) << "\n"
-    << "max_agl_m = " << num(s.uav.max_agl_m) << "\n"
-    << "steps = " << s.uav.steps << "\n"
-    << "dt_s = " << num(s.uav.dt_s) << "\n";
-  if (s.uav.start_itm) o << "start_itm = " << pair_text(*s.uav.start_itm) << "\n";
-  o << "start_agl_m = " << num(s.uav.start_agl_m) << "\n\n";
-  o << "[link]\n"
-    << "model = " << quoted(s.link.model) << "\n"
-    << "k_factor = " << num(s.link.k_factor) << "\n"
-    << "freq_ghz = " << num(s.link.freq_ghz) << "\n"
-    << "access_tx_power_dbm = " << num(s.link.access_tx_power_dbm) << "\n"
-    << "uav_gain_dbi = " << num(s.link.uav_gain_dbi) << "\n"
-    << "user_gain_dbi = " << num(s.link.user_gain_dbi) << "\n"
-    << "tau_access_dbm = " << num(s.link.tau_access_dbm) << "\n"
-    << "tau_backhaul_dbm = " << num(s.link.tau_backhaul_dbm) << "\n"
-    << "constant_nlos_db = " << num(s.link.constant_nlos_db) << "\n"
-    << "profile_step_cells = " << num(s.link.profile_step_cells) << "\n\n";
-  o << "[candidates]\n"
-    << "spacing_m = " << num(s.candidates.spacing_m) << "\n"
-    << "altitudes_agl_m = [";
-  for (std::size_t i = 0; i < s.candidates.altitudes_agl_m.size(); ++i)
-    o << (i ? ", " : "") << num(s.candidates.altitudes_agl_m[i]);
-  o << "]\n"
-    << "dynamic = " << (s.candidates.dynamic ? "true" : "false") << "\n\n";
-  o << "[terrain]\n"
-    << "stack = " << quoted(s.terrain.stack) << "\n"
-    << "margin_m = " << num(s.terrain.margin_m) << "\n";
+  TomlWriter writer(o);
+  for_each_field(s, writer);
   return o.str();
 }
 
 std::string csfub_cache_key_text(const Scenario& s) {
   std::ostringstream o;
-  o << "csfub-key-v1\n"
-
-    << "region " << num(s.region.centre_e_m) << " " << num(s.region.centre_n_m) << " " << num(s.region.width_m)
-    << " " << num(s.region.height_m) << "\n"
-    << "bs " << num(s.bs.e_m) << " " << num(s.bs.n_m) << " " << num(s.bs.mast_m) << " " << num(s.bs.tx_power_dbm)
-    << " " << num(s.bs.gain_dbi) << "\n"
-    << "user_height " << num(s.users.height_m) << "\n"
-    << "link " << s.link.model << " " << num(s.link.k_factor) << " " << num(s.link.freq_ghz) << " "
-    << num(s.link.access_tx_power_dbm) << " " << num(s.link.uav_gain_dbi) << " " << num(s.link.user_gain_dbi)
-    << " " << num(s.link.tau_access_dbm) << " " << num(s.link.tau_backhaul_dbm) << " "
-    << num(s.link.constant_nlos_db) << " " << num(s.link.profile_step_cells) << "\n"
-    << "candidates " << num(s.candidates.spacing_m);
-  for (double a : s.candidates.altitudes_agl_m) o << " " << num(a);
-  o << "\n";
+  o << "csfub-key-v2\n";
+  CacheKeyWriter writer(o);
+  for_each_field(s, writer);
   return o.str();
 }
 

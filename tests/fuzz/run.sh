@@ -23,6 +23,9 @@ for t in $targets; do
   if [[ -d "$regress" ]] && compgen -G "$regress/*" >/dev/null; then
     "build-fuzz/tests/fuzz/$t" "$regress"/*
   fi
+  # The cache reader's target writes a valid cache of its world into the working corpus
+  # at start-up, so a valid seed exists even after the cache format or key changes.
+  if [[ "$t" == fuzz_csfub_cache ]]; then export SKYRELAY_FUZZ_WRITE_SEED="$corpus"; fi
   "build-fuzz/tests/fuzz/$t" -seed=1 -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
     -artifact_prefix="build-fuzz/crashes/$t-" "$corpus" "$seeds"
 done

@@ -1,6 +1,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+#include <sstream>
+
 #include "core/error.h"
 #include "relay/scenario.h"
 #include "relay_fixtures.h"
@@ -57,6 +60,69 @@ TEST(Scenario, ToTomlRoundTrips) {
   const std::string text = scenario_to_toml(a);
   const Scenario b = parse_scenario(text, "b.toml");
   EXPECT_EQ(scenario_to_toml(b), text);
+}
+
+// Each field either shapes what a CS-FUB cache holds (and so is in its key) or does not.
+// The lists below name every field of the resolved TOML, so a new field fails this test
+// until it is put in one of them.
+TEST(Scenario, CacheKeyHoldsExactlyTheFieldsThatShapeTheCache) {
+  struct Change {
+    const char* table;
+    const char* key;
+    const char* value;
+  };
+  const std::vector<Change> keyed = {
+      {"region", "centre_e_m", "583600.0"}, {"region", "centre_n_m", "689200.0"},
+      {"region", "width_m", "20000.0"},     {"region", "height_m", "20000.0"},
+      {"bs", "e_m", "572600.0"},            {"bs", "n_m", "678200.0"},
+      {"bs", "mast_m", "30.0"},             {"bs", "tx_power_dbm", "40.0"},
+      {"bs", "gain_dbi", "3.0"},            {"users", "height_m", "2.0"},
+      {"link", "model", "\"deygout\""},     {"link", "k_factor", "inf"},
+      {"link", "freq_ghz", "3.5"},          {"link", "access_tx_power_dbm", "20.0"},
+      {"link", "uav_gain_dbi", "2.0"},      {"link", "user_gain_dbi", "1.0"},
+      {"link", "tau_access_dbm", "-95.0"},  {"link", "tau_backhaul_dbm", "-85.0"},
+      {"link", "constant_nlos_db", "10.0"}, {"link", "profile_step_cells", "0.25"},
+      {"candidates", "spacing_m", "800.0"}, {"candidates", "altitudes_agl_m", "[60.0, 120.0]"},
+  };
+  const std::vector<Change> not_keyed = {
+      {"", "name", "\"other\""},           {"users", "count", "2"},
+      {"users", "speed_mps", "5.0"},       {"users", "pause_s", "2.0"},
+      {"users", "start_radius_m", "0.0"},  {"users", "start_itm", "[[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]"},
+      {"uav", "step_e_m", "50.0"},         {"uav", "step_n_m", "50.0"},
+      {"uav", "step_z_m", "10.0"},         {"uav", "min_agl_m", "40.0"},
+      {"uav", "max_agl_m", "280.0"},       {"uav", "steps", "100"},
+      {"uav", "dt_s", "2.0"},              {"uav", "start_itm", "[580000.0, 690000.0]"},
+      {"uav", "start_agl_m", "100.0"},     {"candidates", "dynamic", "false"},
+      {"terrain", "stack", "\"other.tif\""}, {"terrain", "margin_m", "8000.0"},
+  };
+  auto with = [](const Change& c) {
+    const std::string line = std::string(c.key) + " = " + c.value + "\n";
+    return parse_scenario(*c.table ? "[" + std::string(c.table) + "]\n" + line : line, "c.toml");
+  };
+  const std::string base = csfub_cache_key_text(Scenario{});
+  std::set<std::string> listed;
+  for (const Change& c : keyed) {
+    EXPECT_NE(csfub_cache_key_text(with(c)), base) << c.table << "." << c.key;
+    listed.insert(std::string(c.table) + "." + c.key);
+  }
+  for (const Change& c : not_keyed) {
+    EXPECT_EQ(csfub_cache_key_text(with(c)), base) << c.table << "." << c.key;
+    listed.insert(std::string(c.table) + "." + c.key);
+  }
+  // Every field the resolved TOML prints (optional ones set) is listed above.
+  const Scenario full = parse_scenario("[users]\nstart_itm = [[1,2],[3,4],[5,6]]\n[uav]\nstart_itm = [1,2]\n", "f.toml");
+  std::istringstream toml(scenario_to_toml(full));
+  std::string line, table;
+  std::set<std::string> printed;
+  while (std::getline(toml, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line[0] == '[') {
+      table = line.substr(1, line.size() - 2);
+      continue;
+    }
+    printed.insert(table + "." + line.substr(0, line.find(' ')));
+  }
+  EXPECT_EQ(printed, listed);
 }
 
 TEST(Scenario, UnknownKeyNamesKeyAndFile) {
