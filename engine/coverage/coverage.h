@@ -9,6 +9,7 @@
 #include "core/units.h"
 #include "core/progress.h"
 #include "coverage/link.h"
+#include "terrain/hillshade.h"
 
 namespace skyrelay {
 
@@ -42,7 +43,7 @@ struct CoverageFigureOptions {
   double contour_dbm = -90.0;     ///< RSSI threshold drawn as a contour (tau_a), dBm
   double rssi_min_dbm = -130.0;   ///< RSSI at the bottom of the colour scale, dBm
   double rssi_max_dbm = -50.0;    ///< RSSI at the top of the colour scale, dBm
-  double relief_exaggeration = 3.0;  ///< vertical exaggeration of the hillshade (z factor)
+  HillshadeOptions shading;       ///< hillshade under the map (the terrain figures' by default)
   int map_size_px = 900;          ///< the longer side of the map panel, pixels (cells are upscaled to it)
   /// The map shows the bounding box of the covered cells, grown by this factor about its
   /// centre and clamped to the grid.

@@ -86,8 +86,8 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
         {"landcover_at_ground", m.landcover_at_ground ? "true" : "false"},
         {"landcover_loss_db", [&] {
            std::ostringstream os;
-           for (std::size_t c = 0; c < kLandcoverClassNames.size(); ++c)
-             os << (c ? "," : "") << kLandcoverClassNames[c] << "=" << num(m.landcover_loss.loss_db[c]);
+           for (std::size_t c = 0; c < kLandClassNames.size(); ++c)
+             os << (c ? "," : "") << kLandClassNames[c] << "=" << num(m.landcover_loss.loss_db[c]);
            return os.str();
          }()},
         {"k_factor", std::isinf(raster.k_factor) ? std::string("inf") : num(raster.k_factor)},

@@ -64,7 +64,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   if (!std::isfinite(figure.contour_dbm) || !std::isfinite(figure.rssi_min_dbm) ||
       !std::isfinite(figure.rssi_max_dbm) || figure.rssi_max_dbm <= figure.rssi_min_dbm ||
       figure.map_size_px < 64 || figure.map_size_px > 8000 || !(figure.crop_margin >= 1.0) ||
-      !std::isfinite(figure.relief_exaggeration) || figure.relief_exaggeration <= 0.0)
+      !std::isfinite(figure.shading.z_factor) || figure.shading.z_factor <= 0.0)
     throw InputError("coverage figure: expected finite contour, min < max RSSI, map size 64-8000 px, margin >= 1");
 
   // ---- crop window: covered cells, grown by the margin -------------------------------
@@ -88,9 +88,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   const cv::Rect crop(c0, r0, w, h);
 
   // ---- layers at cell resolution ------------------------------------------------------
-  // The light of the terrain figures, so coverage maps and terrain maps are shaded alike.
-  const TerrainRenderOptions light{};
-  const std::vector<std::uint8_t> shade_all = hillshade(terrain, light.azimuth_deg, light.altitude_deg, figure.relief_exaggeration);
+  const std::vector<std::uint8_t> shade_all = hillshade(terrain, figure.shading);
   const cv::Mat shade_full(g.rows, g.cols, CV_8UC1, const_cast<std::uint8_t*>(shade_all.data()));
   const cv::Mat rssi_full(g.rows, g.cols, CV_32FC1, const_cast<float*>(raster.rssi_dbm.data()));
   const cv::Mat lc_full(g.rows, g.cols, CV_8UC1, const_cast<std::uint8_t*>(terrain.landcover.data()));
@@ -165,7 +163,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   std::ostringstream sub;
   sub << "TX E " << fixed(raster.tx.e_m, 0) << " N " << fixed(raster.tx.n_m, 0) << ", "
       << fixed(raster.tx.z_m, 1) << " m AMSL;  k = " << (std::isinf(raster.k_factor) ? std::string("inf") : fixed(raster.k_factor, 4))
-      << ";  " << fixed(g.cell_m, 0) << " m cells;  hillshade x" << fixed(figure.relief_exaggeration, 0);
+      << ";  " << fixed(g.cell_m, 0) << " m cells;  hillshade x" << fixed(figure.shading.z_factor, 0);
   text(page, sub.str(), cv::Point(pad, 46), 0.45, kInk, 1);
 
   // Colour bar, top = rssi_max.

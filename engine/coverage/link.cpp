@@ -13,11 +13,6 @@
 
 namespace skyrelay {
 
-static_assert(kLandcoverClassCount == kLandClassCount,
-              "the land-cover loss table must have one entry per terrain LandClass");
-static_assert(static_cast<int>(LandClass::kBuiltUp) == 4 && static_cast<int>(LandClass::kWater) == 0,
-              "LandClass codes index LandcoverLossTable::loss_db");
-
 ObstructionModel parse_obstruction_model(const std::string& name) {
   if (name == "knife-edge") return ObstructionModel::kKnifeEdge;
   if (name == "deygout") return ObstructionModel::kDeygout;
@@ -56,10 +51,10 @@ void validate_link_model(const LinkModel& m) {
     os << "Deygout edges " << m.deygout_max_edges << ": expected 1 to 3";
     throw InputError(os.str());
   }
-  for (int c = 0; c < kLandcoverClassCount; ++c) {
+  for (int c = 0; c < kLandClassCount; ++c) {
     const double l = m.landcover_loss.loss_db[static_cast<std::size_t>(c)];
     if (!std::isfinite(l) || l < 0.0) {
-      os << "land-cover loss of " << kLandcoverClassNames[static_cast<std::size_t>(c)] << " = " << l
+      os << "land-cover loss of " << kLandClassNames[static_cast<std::size_t>(c)] << " = " << l
          << " dB: expected a finite value >= 0 dB";
       throw InputError(os.str());
     }

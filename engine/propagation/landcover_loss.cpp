@@ -51,9 +51,9 @@ bool parse_double(const std::string& s, double& v) {
 }  // namespace
 
 double LandcoverLossTable::loss_for(int class_code) const {
-  if (class_code < 0 || class_code >= kLandcoverClassCount) {
+  if (class_code < 0 || class_code >= kLandClassCount) {
     std::ostringstream os;
-    os << "land-cover class code " << class_code << ": expected 0.." << kLandcoverClassCount - 1;
+    os << "land-cover class code " << class_code << ": expected 0.." << kLandClassCount - 1;
     throw InputError(os.str());
   }
   return loss_db[static_cast<std::size_t>(class_code)];
@@ -61,7 +61,7 @@ double LandcoverLossTable::loss_for(int class_code) const {
 
 LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_view source) {
   LandcoverLossTable table;
-  std::array<bool, kLandcoverClassCount> seen{};
+  std::array<bool, kLandClassCount> seen{};
   bool header = false;
   int line_no = 0;
   std::size_t pos = 0;
@@ -83,14 +83,14 @@ LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_v
     if (cols.size() != 3) fail(source, line_no, "expected 3 columns, got '" + line + "'");
     double code_d = 0, loss = 0;
     if (!parse_double(cols[0], code_d) || code_d != std::floor(code_d) || code_d < 0 ||
-        code_d >= kLandcoverClassCount)
+        code_d >= kLandClassCount)
       fail(source, line_no, "class_code '" + cols[0] + "': expected an integer 0.." +
-                                std::to_string(kLandcoverClassCount - 1));
+                                std::to_string(kLandClassCount - 1));
     const int code = static_cast<int>(code_d);
-    if (cols[1] != kLandcoverClassNames[static_cast<std::size_t>(code)])
+    if (cols[1] != kLandClassNames[static_cast<std::size_t>(code)])
       fail(source, line_no, "class_name '" + cols[1] + "' does not match code " + cols[0] +
                                 " (expected '" +
-                                std::string(kLandcoverClassNames[static_cast<std::size_t>(code)]) + "')");
+                                std::string(kLandClassNames[static_cast<std::size_t>(code)]) + "')");
     if (seen[static_cast<std::size_t>(code)])
       fail(source, line_no, "class " + cols[1] + " is listed twice");
     if (!parse_double(cols[2], loss) || !std::isfinite(loss) || loss < 0.0 || loss > 100.0)
@@ -102,9 +102,9 @@ LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_v
     table.loss_db[static_cast<std::size_t>(code)] = loss;
   }
   if (!header) fail(source, line_no, "no header line 'class_code,class_name,loss_db'");
-  for (int c = 0; c < kLandcoverClassCount; ++c)
+  for (int c = 0; c < kLandClassCount; ++c)
     if (!seen[static_cast<std::size_t>(c)])
-      fail(source, line_no, "class " + std::string(kLandcoverClassNames[static_cast<std::size_t>(c)]) +
+      fail(source, line_no, "class " + std::string(kLandClassNames[static_cast<std::size_t>(c)]) +
                                 " (code " + std::to_string(c) + ") is missing");
   return table;
 }

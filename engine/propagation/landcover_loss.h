@@ -7,21 +7,15 @@
 #include <filesystem>
 #include <string_view>
 
+#include "core/land_class.h"
+
 namespace skyrelay {
-
-/// Number of land-cover classes; class codes are 0..kLandcoverClassCount-1 and match
-/// the terrain stack's LandClass codes.
-inline constexpr int kLandcoverClassCount = 5;
-
-/// Name of each class code, as used in the CSV's class_name column.
-inline constexpr std::array<std::string_view, kLandcoverClassCount> kLandcoverClassNames = {
-    "water", "open", "sparse_vegetation", "dense_vegetation", "built_up"};
 
 /// Loss in dB applied at the ground terminal, per land-cover class.
 struct LandcoverLossTable {
   /// Loss per class code, dB: water 0, open 0, sparse vegetation 5, dense vegetation 12,
   /// built-up 10 (assets/landcover_loss.csv).
-  std::array<double, kLandcoverClassCount> loss_db{0.0, 0.0, 5.0, 12.0, 10.0};
+  std::array<double, kLandClassCount> loss_db{0.0, 0.0, 5.0, 12.0, 10.0};
 
   /// Loss of a class code, dB. InputError for a code outside 0..4.
   [[nodiscard]] double loss_for(int class_code) const;
@@ -31,7 +25,7 @@ struct LandcoverLossTable {
 
 /// Parses the CSV text of a land-cover loss table. Format: '#' comment lines and blank
 /// lines are ignored; the first other line is the header "class_code,class_name,loss_db";
-/// then exactly one row per class, code and name matching kLandcoverClassNames, loss a
+/// then exactly one row per class, code and name matching kLandClassNames, loss a
 /// finite number in [0, 100] dB (a warning above 40 dB). `source` names the file in
 /// error messages. InputError (naming source and line) on any deviation.
 LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_view source);

@@ -8,6 +8,10 @@
 
 namespace skyrelay {
 
+std::vector<std::uint8_t> hillshade(const TerrainStack& s, const HillshadeOptions& o) {
+  return hillshade(s, o.azimuth_deg, o.altitude_deg, o.z_factor);
+}
+
 std::vector<std::uint8_t> hillshade(const TerrainStack& s, double azimuth_deg, double altitude_deg, double z_factor) {
   if (!std::isfinite(azimuth_deg) || !std::isfinite(altitude_deg) || !std::isfinite(z_factor))
     throw InputError("hillshade: azimuth, altitude and z factor must be finite");

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/units.h"
 #include "terrain/hillshade.h"
 #include "terrain/summary.h"
 
@@ -105,9 +106,9 @@ cv::Vec3b land_class_bgr(LandClass c) {
   return {255, 0, 255};
 }
 
-cv::Mat render_terrain_bgr(const TerrainStack& s, const TerrainRenderOptions& o) {
-  const std::vector<std::uint8_t> shade = hillshade(s, o.azimuth_deg, o.altitude_deg, o.z_factor);
-  const double flat = 255.0 * std::sin(o.altitude_deg * 3.14159265358979323846 / 180.0);
+cv::Mat render_terrain_bgr(const TerrainStack& s, const HillshadeOptions& shading) {
+  const std::vector<std::uint8_t> shade = hillshade(s, shading);
+  const double flat = 255.0 * std::sin(shading.altitude_deg * kPi / 180.0);
   cv::Mat img(s.grid.rows, s.grid.cols, CV_8UC3);
   for (int r = 0; r < s.grid.rows; ++r) {
     auto* row = img.ptr<cv::Vec3b>(r);
@@ -147,7 +148,7 @@ int draw_land_class_legend(cv::Mat& img, cv::Point tl, double fs, const TerrainS
 }
 
 cv::Mat terrain_figure_bgr(const TerrainStack& s, const TerrainFigureOptions& o) {
-  const cv::Mat base = render_terrain_bgr(s, o.render);
+  const cv::Mat base = render_terrain_bgr(s, o.shading);
   const int long_side = std::max(s.grid.cols, s.grid.rows);
   const int k = std::max(1, static_cast<int>(std::ceil(static_cast<double>(o.min_map_long_side_px) / long_side)));
   cv::Mat map;
@@ -208,8 +209,8 @@ cv::Mat terrain_figure_bgr(const TerrainStack& s, const TerrainFigureOptions& o)
   y += line_height(fs) / 2;
   y = draw_land_class_legend(fig, {px, y}, fs, &s);
   y += line_height(fs);
-  std::snprintf(buf, sizeof buf, "Hillshade: light from %.0f deg, %.0f deg high, z x%g", o.render.azimuth_deg,
-                o.render.altitude_deg, o.render.z_factor);
+  std::snprintf(buf, sizeof buf, "Hillshade: light from %.0f deg, %.0f deg high, z x%g", o.shading.azimuth_deg,
+                o.shading.altitude_deg, o.shading.z_factor);
   for (const auto& l : wrap(buf, 0.65 * fs, width)) {
     text(fig, l, {px, y}, 0.65 * fs, 1, {80, 80, 80});
     y += line_height(0.8 * fs);

@@ -7,20 +7,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "terrain/hillshade.h"
 #include "terrain/terrain_stack.h"
 
 namespace skyrelay {
 
-/// Shading of render_terrain_bgr().
-struct TerrainRenderOptions {
-  double azimuth_deg = 315.0;  ///< light from the north-west, clockwise from grid north
-  double altitude_deg = 45.0;  ///< light elevation above the horizon
-  double z_factor = 3.0;       ///< vertical exaggeration of the hillshade
-};
-
 /// Layout of terrain_figure_bgr().
 struct TerrainFigureOptions {
-  TerrainRenderOptions render;     ///< shading of the map
+  HillshadeOptions shading;        ///< hillshade of the map
   int min_map_long_side_px = 1800; ///< map scaled up by a whole factor to at least this
   std::string title = "skyrelay terrain stack";  ///< heading of the legend panel
 };
@@ -50,7 +44,7 @@ cv::Vec3b land_class_bgr(LandClass c);
 /// Land-cover colours modulated by the hillshade (water drawn flat), CV_8UC3, one pixel
 /// per cell: pixel (x, y) is cell (col x, row y), so callers can overlay results in cell
 /// coordinates.
-cv::Mat render_terrain_bgr(const TerrainStack& stack, const TerrainRenderOptions& options = {});
+cv::Mat render_terrain_bgr(const TerrainStack& stack, const HillshadeOptions& shading = {});
 
 /// Draws a land-cover legend (swatch + class name, with each class's share of the
 /// stack's cells if `stack` is given) with its top-left corner at `top_left`; returns the

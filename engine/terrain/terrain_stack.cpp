@@ -21,17 +21,6 @@ constexpr const char* kSourceKeyPrefix = "SKYRELAY_DEM_SOURCE_";
 constexpr const char* kMetadataPrefix = "SKYRELAY_";
 }  // namespace
 
-const char* land_class_name(LandClass c) {
-  switch (c) {
-    case LandClass::kWater: return "water";
-    case LandClass::kOpen: return "open";
-    case LandClass::kSparseVegetation: return "sparse_vegetation";
-    case LandClass::kDenseVegetation: return "dense_vegetation";
-    case LandClass::kBuiltUp: return "built_up";
-  }
-  return "unknown";
-}
-
 double TerrainStack::surface_elevation_m(double e_m, double n_m) const {
   SKYRELAY_CHECK(grid.cols > 0 && grid.rows > 0 && elevation_m.size() == grid.size(),
                  "terrain stack is empty or inconsistent");

@@ -9,20 +9,10 @@
 #include <vector>
 
 #include "core/grid.h"
+#include "core/land_class.h"
 
 namespace skyrelay {
 
-/// Land-cover classes used by the propagation model (codes stored in band 2).
-enum class LandClass : std::uint8_t {
-  kWater = 0,
-  kOpen = 1,
-  kSparseVegetation = 2,
-  kDenseVegetation = 3,
-  kBuiltUp = 4,
-};
-inline constexpr int kLandClassCount = 5;
-/// Lower-case name of a class ("water", "open", "sparse_vegetation", ...).
-const char* land_class_name(LandClass c);
 
 /// Elevation, land cover and DEM source index on one grid. Arrays are row-major,
 /// row 0 at the north edge, `grid.size()` entries each.

@@ -216,23 +216,23 @@ TEST(TerrainLandClass, TableErrorsNameFileAndLine) {
 
 TEST(TerrainHillshade, FlatAndPlaneMatchTheLambertFormula) {
   const TerrainStack flat = grid_stack(6, 5, [](int, int) { return 100.0f; });
-  for (std::uint8_t v : hillshade(flat)) EXPECT_EQ(v, 180);  // round(255 sin 45 deg)
-  for (std::uint8_t v : hillshade(flat, 0, 90)) EXPECT_EQ(v, 255);
+  for (std::uint8_t v : hillshade(flat, 315, 45, 1)) EXPECT_EQ(v, 180);  // round(255 sin 45 deg)
+  for (std::uint8_t v : hillshade(flat, 0, 90, 1)) EXPECT_EQ(v, 255);
 
   // z rises 50 m per 100 m cell eastwards: p = 0.5, q = 0 (a west-facing slope).
   const TerrainStack ramp = grid_stack(6, 5, [](int c, int) { return 50.0f * c; });
   const double p = 0.5, az = 315 * kPi / 180, alt = 45 * kPi / 180;
   const double lit = (std::sin(alt) - p * std::sin(az) * std::cos(alt)) / std::sqrt(1 + p * p);
-  const auto shade = hillshade(ramp);
+  const auto shade = hillshade(ramp, 315, 45, 1);
   for (int r = 0; r < 5; ++r)
     for (int c = 1; c < 5; ++c) EXPECT_EQ(shade[ramp.grid.index(c, r)], std::lround(255 * lit)) << c << "," << r;
   // Light from the east on the same slope: facing away, darker than flat.
   const double dark = (std::sin(alt) - p * std::cos(alt)) / std::sqrt(1 + p * p);
-  EXPECT_EQ(hillshade(ramp, 90, 45)[ramp.grid.index(2, 2)], std::lround(255 * dark));
+  EXPECT_EQ(hillshade(ramp, 90, 45, 1)[ramp.grid.index(2, 2)], std::lround(255 * dark));
   // z factor 2 doubles the slope.
   const double p2 = 1.0, lit2 = (std::sin(alt) - p2 * std::sin(az) * std::cos(alt)) / std::sqrt(1 + p2 * p2);
   EXPECT_EQ(hillshade(ramp, 315, 45, 2)[ramp.grid.index(2, 2)], std::lround(255 * lit2));
-  EXPECT_THROW(hillshade(ramp, std::nan(""), 45), InputError);
+  EXPECT_THROW(hillshade(ramp, std::nan(""), 45, 1), InputError);
 }
 
 TEST(TerrainRender, OnePixelPerCellAndFlatWaterKeepsItsColour) {
