@@ -15,13 +15,14 @@
 // All engine code runs its parallel work through these functions (and never calls
 // tbb::parallel_* directly), so the TSan stage of CI checks the engine's own bodies.
 
+#include <algorithm>
 #include <cstddef>
+#include <iterator>
 #include <type_traits>
 #include <utility>
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/parallel_sort.h>
 #include <oneapi/tbb/partitioner.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -49,6 +50,7 @@ namespace detail {
 // address and only release the join address).
 inline char fork_address = 0;
 inline char join_address = 0;
+
 }  // namespace detail
 
 /// The fork and join edges of one parallel region (see the file comment). Construct it on
@@ -86,9 +88,14 @@ class RegionSync {
 
   /// Takes the fork edge on the task's thread; the returned guard gives the join edge.
   /// Static, so that a task reads nothing of the caller's before the edge is taken.
+  /// Entering also releases the join address: TBB's last task of a region updates the
+  /// region's wait node (on the caller's stack) after its join edge, and the caller's
+  /// later calls reuse those bytes. The thread's next task, in any later region, carries
+  /// that update to the join of its region, so the reuse is ordered, as it truly is.
   [[nodiscard]] static Leave enter() {
 #if defined(SKYRELAY_TSAN)
     __tsan_acquire(&detail::fork_address);
+    __tsan_release(&detail::join_address);
     asm volatile("" ::: "memory");  // no load of the task's may move above the edge
 #endif
     return {};
@@ -119,15 +126,28 @@ void for_each_index(Index first, Index last, const Body& body) {
   oneapi::tbb::parallel_for(first, last, task);
 }
 
-/// tbb::parallel_sort of [first, last) by operator<. Not stable: use only where equal
-/// keys are indistinguishable (whole values compared), so the result is deterministic.
-/// The sort's tasks run only TBB's code on the elements (no skyrelay body), so their
-/// accesses are covered by the TBB entries of the ThreadSanitizer suppressions
-/// (.ci/tsan.supp) rather than by annotations.
+/// Sorts [first, last) by operator<, in parallel: equal parts sorted by tasks, then
+/// merged pairwise, a level of merges per loop. Not stable, so use it only where equal
+/// elements are indistinguishable (then the result does not depend on the thread count).
+/// Built on for_each_index rather than tbb::parallel_sort, so every task is annotated.
 template <class RandomIt>
 void sort(RandomIt first, RandomIt last) {
-  RegionSync sync;
-  oneapi::tbb::parallel_sort(first, last);
+  const auto n = static_cast<std::size_t>(last - first);
+  const int threads = oneapi::tbb::this_task_arena::max_concurrency();
+  std::size_t parts = 1;
+  while (parts < static_cast<std::size_t>(threads) && parts < 64) parts *= 2;
+  constexpr std::size_t kSerialBelow = 8192;  // smaller inputs: one std::sort is faster
+  if (parts == 1 || n < kSerialBelow) {
+    std::sort(first, last);
+    return;
+  }
+  const auto bound = [&](std::size_t i) { return first + static_cast<std::ptrdiff_t>(n * i / parts); };
+  for_each_index(std::size_t{0}, parts, [&](std::size_t i) { std::sort(bound(i), bound(i + 1)); });
+  for (std::size_t width = 1; width < parts; width *= 2)
+    for_each_index(std::size_t{0}, parts / (2 * width), [&](std::size_t j) {
+      const std::size_t lo = 2 * j * width;
+      std::inplace_merge(bound(lo), bound(lo + width), bound(lo + 2 * width));
+    });
 }
 
 /// Runs `f` inside `arena` (which may hand it to one of the arena's threads), with the

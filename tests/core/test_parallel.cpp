@@ -62,12 +62,26 @@ TEST(Parallel, ATaskExceptionReachesTheCaller) {
 
 TEST(Parallel, SortOrdersLikeStdSort) {
   std::mt19937_64 rng(7);
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> v(50'000);
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = {rng() % 1000, static_cast<std::uint32_t>(i)};
-  auto expected = v;
-  std::sort(expected.begin(), expected.end());
-  parallel::sort(v.begin(), v.end());
-  EXPECT_EQ(v, expected);
+  // Sizes below and above the serial cut-off, and not multiples of the part count.
+  for (const std::size_t n : {0, 1, 1000, 50'001, 200'003}) {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> v(n);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = {rng() % 1000, static_cast<std::uint32_t>(i)};
+    auto expected = v;
+    std::sort(expected.begin(), expected.end());
+    parallel::sort(v.begin(), v.end());
+    EXPECT_EQ(v, expected) << n;
+  }
+}
+
+TEST(Parallel, SortGivesTheSameOrderOnOneAndManyThreads) {
+  std::mt19937_64 rng(11);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> v(100'000);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = {rng() % 97, static_cast<std::uint32_t>(i)};
+  auto one = v, four = v;
+  oneapi::tbb::task_arena(1).execute([&] { parallel::sort(one.begin(), one.end()); });
+  oneapi::tbb::task_arena(4).execute([&] { parallel::sort(four.begin(), four.end()); });
+  EXPECT_EQ(one, four);
+  EXPECT_TRUE(std::is_sorted(one.begin(), one.end()));
 }
 
 TEST(Parallel, InArenaRunsInsideTheArenaAndReturnsAfterIt) {
