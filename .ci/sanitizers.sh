@@ -30,20 +30,22 @@ ctest --test-dir build-asan --output-on-failure ${ASAN_EXCLUDE:+-E "$ASAN_EXCLUD
 # Set SKYRELAY_CI_TSAN=0 to skip this stage.
 if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
   stage "TSan build"
-  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=7:suppressions=$PWD/.ci/tsan.supp"
+  export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=7:suppressions='$PWD/.ci/tsan.supp'"
   norandom=(setarch "$(uname -m)" -R)
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSKYRELAY_SANITIZE=thread -DSKYRELAY_BUILD_BENCHMARKS=OFF -DSKYRELAY_BUILD_LEARNING=OFF >/dev/null
   cmake --build build-tsan --parallel "$jobs" --target skyrelay_tsan_canary skyrelay_core_tests \
     skyrelay_raycast_tests skyrelay_coverage_tests skyrelay_relay_tests skyrelay_cli_tests
-  stage "TSan canary (must report a race)"
-  if "${norandom[@]}" build-tsan/tests/skyrelay_tsan_canary >build-tsan/canary.log 2>&1; then
-    cat build-tsan/canary.log; echo "ci: TSan missed the canary's race"; exit 1
-  fi
-  if ! grep -q "SUMMARY: ThreadSanitizer: data race .*race_canary.cpp" build-tsan/canary.log; then
-    cat build-tsan/canary.log; echo "ci: the canary failed without the expected TSan report"; exit 1
-  fi
-  echo "canary: TSan reported the race in race_canary.cpp, as it must"
+  stage "TSan canary (must report a race, flat and nested)"
+  for mode in flat nested; do
+    if "${norandom[@]}" build-tsan/tests/skyrelay_tsan_canary "$mode" >"build-tsan/canary-$mode.log" 2>&1; then
+      cat "build-tsan/canary-$mode.log"; echo "ci: TSan missed the $mode canary's race"; exit 1
+    fi
+    if ! grep -q "SUMMARY: ThreadSanitizer: data race .*race_canary.cpp" "build-tsan/canary-$mode.log"; then
+      cat "build-tsan/canary-$mode.log"; echo "ci: the $mode canary failed without the expected TSan report"; exit 1
+    fi
+    echo "canary ($mode): TSan reported the race in race_canary.cpp, as it must"
+  done
   stage "TSan tests"
   tsan_suite() {  # <suite> [gtest filter]
     local t1; t1=$(date +%s)

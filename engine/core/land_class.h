@@ -23,6 +23,16 @@ inline constexpr int kLandClassCount = 5;
 inline constexpr std::array<std::string_view, kLandClassCount> kLandClassNames = {
     "water", "open", "sparse_vegetation", "dense_vegetation", "built_up"};
 
+static_assert(static_cast<int>(LandClass::kBuiltUp) + 1 == kLandClassCount,
+              "class codes run 0..kLandClassCount-1");
+static_assert(
+    [] {
+      for (const std::string_view name : kLandClassNames)
+        if (name.empty()) return false;
+      return true;
+    }(),
+    "every class has a name");
+
 /// Lower-case name of a class ("water", "open", "sparse_vegetation", ...); "unknown" for a
 /// code outside the enum.
 constexpr const char* land_class_name(LandClass c) {

@@ -36,81 +36,91 @@
 
 #if defined(SKYRELAY_TSAN)
 #include <sanitizer/tsan_interface.h>
+// TSan's dynamic annotations: reads of this thread between Begin and End are not checked.
+extern "C" void AnnotateIgnoreReadsBegin(const char* file, int line);
+extern "C" void AnnotateIgnoreReadsEnd(const char* file, int line);
 #endif
 
 namespace skyrelay::parallel {
 
-namespace detail {
-// The synchronisation addresses of the annotations. They are globals, not members of a
-// per-region object, because a task cannot reach a per-region object without first
-// reading memory the calling thread wrote (the closure), which is the very access the
-// fork edge must order. The price: the edges of concurrent or nested regions merge, so a
-// race between a task and a *different* region's caller can be hidden. Races between two
-// tasks of one region, the common bug, are never hidden (tasks only acquire the fork
-// address and only release the join address).
-inline char fork_address = 0;
-inline char join_address = 0;
-
-}  // namespace detail
-
-/// The fork and join edges of one parallel region (see the file comment). Construct it on
-/// the calling thread just before the region starts, after everything the tasks will read
-/// (their closure included) is written; call `enter()` first thing in each
-/// task and keep the `Leave` it returns alive until the task ends; the destructor, on the
-/// calling thread once the region has ended (or is unwinding), takes the join edge.
+/// The fork and join edges of one parallel region (see the file comment), at the
+/// addresses of its two members, so that regions, nested or concurrent, stay apart.
+/// Construct it on the calling thread, build the tasks' closure (capturing the
+/// RegionSync's address by value), then call `fork()` just before the TBB call. Each task
+/// calls `enter()` first and keeps the returned `Leave` alive until it ends; the
+/// destructor, on the calling thread once the region has ended (or is unwinding), takes
+/// the join edge.
 class RegionSync {
  public:
   class Leave {
    public:
-    Leave() = default;
+    explicit Leave(RegionSync* region) : region_(region) {}
     Leave(const Leave&) = delete;
     Leave& operator=(const Leave&) = delete;
     ~Leave() {
 #if defined(SKYRELAY_TSAN)
       asm volatile("" ::: "memory");  // no store of the task's may move below the edge
-      __tsan_release(&detail::join_address);
+      __tsan_release(&region_->join_);
 #endif
     }
+
+   private:
+    [[maybe_unused]] RegionSync* region_;
   };
 
-  RegionSync() {
-#if defined(SKYRELAY_TSAN)
-    __tsan_release(&detail::fork_address);
-#endif
-  }
+  RegionSync() = default;
   RegionSync(const RegionSync&) = delete;
   RegionSync& operator=(const RegionSync&) = delete;
   ~RegionSync() {
 #if defined(SKYRELAY_TSAN)
-    __tsan_acquire(&detail::join_address);
+    __tsan_acquire(&join_);
+#endif
+  }
+
+  /// The fork edge: everything this thread did so far happens before every task.
+  void fork() {
+#if defined(SKYRELAY_TSAN)
+    __tsan_release(&fork_);
 #endif
   }
 
   /// Takes the fork edge on the task's thread; the returned guard gives the join edge.
-  /// Static, so that a task reads nothing of the caller's before the edge is taken.
-  /// Entering also releases the join address: TBB's last task of a region updates the
-  /// region's wait node (on the caller's stack) after its join edge, and the caller's
-  /// later calls reuse those bytes. The thread's next task, in any later region, carries
-  /// that update to the join of its region, so the reuse is ordered, as it truly is.
-  [[nodiscard]] static Leave enter() {
+  /// `captured` is the task closure's copy of the region's address. The closure was
+  /// written by the calling thread, and the edge that orders that write is the one being
+  /// taken, so this one read is made unchecked; every other read of the task comes after
+  /// the edge. Entering also releases the join address: TBB's last task of a region
+  /// updates the region's wait node (on the caller's stack) after its join edge, and the
+  /// caller's later calls reuse those bytes; the thread's next task carries that update
+  /// to the join of its own region, which is what TBB's hand-off truly guarantees.
+  [[nodiscard]] static Leave enter(RegionSync* const& captured) {
 #if defined(SKYRELAY_TSAN)
-    __tsan_acquire(&detail::fork_address);
-    __tsan_release(&detail::join_address);
+    AnnotateIgnoreReadsBegin(__FILE__, __LINE__);
+    RegionSync* const region = *static_cast<RegionSync* const volatile*>(&captured);
+    AnnotateIgnoreReadsEnd(__FILE__, __LINE__);
+    __tsan_acquire(&region->fork_);
+    __tsan_release(&region->join_);
     asm volatile("" ::: "memory");  // no load of the task's may move above the edge
+    return Leave(region);
+#else
+    return Leave(captured);
 #endif
-    return {};
   }
+
+ private:
+  char fork_ = 0;
+  char join_ = 0;
 };
 
 /// tbb::parallel_for over a range (a tbb::blocked_range or any TBB Range), with the given
 /// partitioner (auto_partitioner by default).
 template <class Range, class Body, class Partitioner = const oneapi::tbb::auto_partitioner>
 void for_range(const Range& range, const Body& body, Partitioner&& partitioner = {}) {
-  const auto task = [&](const Range& sub) {
-    const auto leave = RegionSync::enter();
+  RegionSync sync;
+  const auto task = [region = &sync, &body](const Range& sub) {
+    const auto leave = RegionSync::enter(region);
     body(sub);
   };
-  RegionSync sync;  // after the closure is built: the tasks read it
+  sync.fork();  // after the closure is built: the tasks read it
   oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner));
 }
 
@@ -118,11 +128,12 @@ void for_range(const Range& range, const Body& body, Partitioner&& partitioner =
 template <class Index, class Body>
 void for_each_index(Index first, Index last, const Body& body) {
   static_assert(std::is_integral_v<Index>);
-  const auto task = [&](Index i) {
-    const auto leave = RegionSync::enter();
+  RegionSync sync;
+  const auto task = [region = &sync, &body](Index i) {
+    const auto leave = RegionSync::enter(region);
     body(i);
   };
-  RegionSync sync;  // after the closure is built: the tasks read it
+  sync.fork();  // after the closure is built: the tasks read it
   oneapi::tbb::parallel_for(first, last, task);
 }
 
@@ -141,7 +152,10 @@ void sort(RandomIt first, RandomIt last) {
     std::sort(first, last);
     return;
   }
-  const auto bound = [&](std::size_t i) { return first + static_cast<std::ptrdiff_t>(n * i / parts); };
+  // Part i starts at i * (n / parts) + min(i, n % parts): the first n % parts parts are one longer.
+  const auto bound = [&](std::size_t i) {
+    return first + static_cast<std::ptrdiff_t>(i * (n / parts) + std::min(i, n % parts));
+  };
   for_each_index(std::size_t{0}, parts, [&](std::size_t i) { std::sort(bound(i), bound(i + 1)); });
   for (std::size_t width = 1; width < parts; width *= 2)
     for_each_index(std::size_t{0}, parts / (2 * width), [&](std::size_t j) {
@@ -154,11 +168,12 @@ void sort(RandomIt first, RandomIt last) {
 /// same fork and join edges as a loop.
 template <class F>
 void in_arena(oneapi::tbb::task_arena& arena, const F& f) {
-  const auto task = [&] {
-    const auto leave = RegionSync::enter();
+  RegionSync sync;
+  const auto task = [region = &sync, &f] {
+    const auto leave = RegionSync::enter(region);
     f();
   };
-  RegionSync sync;  // after the closure is built: the task reads it
+  sync.fork();  // after the closure is built: the task reads it
   arena.execute(task);
 }
 

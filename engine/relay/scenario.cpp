@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -136,11 +137,21 @@ std::string num(double v) {
   if (s.find_first_of(".eE") == std::string::npos) s += ".0";
   return s;
 }
+/// A TOML basic string: quotes, backslashes and control characters escaped.
 std::string quoted(const std::string& s) {
   std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04X", u);
+      out += buf;
+    } else {
+      out += c;
+    }
   }
   return out + "\"";
 }
@@ -166,6 +177,7 @@ constexpr FieldUse kKeyed{.cache_key = true};
 /// Every scenario field, once: its table, its key, the member it binds and how it is
 /// used. Parsing, printing and the cache key are visitors over this one list, so a new
 /// field is added here and nowhere else (besides its struct, default and doc comment).
+/// Top-level keys come first: every field after a `table()` call belongs to that table.
 /// `S` is Scenario or const Scenario.
 template <class S, class Visitor>
 void for_each_field(S& s, Visitor& v) {

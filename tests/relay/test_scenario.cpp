@@ -62,6 +62,17 @@ TEST(Scenario, ToTomlRoundTrips) {
   EXPECT_EQ(scenario_to_toml(b), text);
 }
 
+TEST(Scenario, ToTomlRoundTripsStringsWithQuotesAndControlCharacters) {
+  Scenario a;
+  a.name = "a \"b\" \\ c\nd\te\x01";
+  a.terrain.stack = "dir with spaces/\u00e9t\u00e9.tif";
+  const std::string text = scenario_to_toml(a);
+  const Scenario b = parse_scenario(text, "b.toml");
+  EXPECT_EQ(b.name, a.name);
+  EXPECT_EQ(b.terrain.stack, a.terrain.stack);
+  EXPECT_EQ(scenario_to_toml(b), text);
+}
+
 // Each field either shapes what a CS-FUB cache holds (and so is in its key) or does not.
 // The lists below name every field of the resolved TOML, so a new field fails this test
 // until it is put in one of them.
