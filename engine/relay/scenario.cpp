@@ -17,6 +17,17 @@ namespace {
 
 // ---- reading ---------------------------------------------------------------------------
 
+/// How a field takes part in reading and in the CS-FUB cache key.
+struct FieldUse {
+  /// The field changes what a CS-FUB cache holds (docs/csfub.md, "Cache"), so it is part
+  /// of csfub_cache_key_text.
+  bool cache_key = false;
+  /// +inf / -inf are valid values (k_factor = inf is a flat Earth).
+  bool allow_inf = false;
+};
+constexpr FieldUse kPlain{};
+constexpr FieldUse kKeyed{.cache_key = true};
+
 /// Reads keys of one TOML table into fields, remembering which keys were consumed, so
 /// that any key left over can be reported as unknown.
 class TableReader {
@@ -28,18 +39,18 @@ class TableReader {
     return origin_ + ": key '" + prefix_ + key + "'";
   }
 
-  void number(const std::string& key, double& out, bool allow_inf = false) {
+  void read(const std::string& key, double& out, FieldUse use) {
     const toml::node* n = take(key);
     if (!n) return;
     if (auto v = n->value<double>(); v && (n->is_floating_point() || n->is_integer())) {
-      if (std::isnan(*v) || (!allow_inf && std::isinf(*v)))
+      if (std::isnan(*v) || (!use.allow_inf && std::isinf(*v)))
         throw InputError(where(key) + ": expected a finite number, got " + to_text(*v));
       out = *v;
       return;
     }
     throw InputError(where(key) + ": expected a number");
   }
-  void integer(const std::string& key, int& out) {
+  void read(const std::string& key, int& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     if (!n->is_integer()) throw InputError(where(key) + ": expected an integer");
@@ -48,19 +59,19 @@ class TableReader {
       throw InputError(where(key) + ": integer out of range");
     out = static_cast<int>(v);
   }
-  void boolean(const std::string& key, bool& out) {
+  void read(const std::string& key, bool& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     if (!n->is_boolean()) throw InputError(where(key) + ": expected true or false");
     out = n->as_boolean()->get();
   }
-  void string(const std::string& key, std::string& out) {
+  void read(const std::string& key, std::string& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     if (!n->is_string()) throw InputError(where(key) + ": expected a string");
     out = n->as_string()->get();
   }
-  void numbers(const std::string& key, std::vector<double>& out) {
+  void read(const std::string& key, std::vector<double>& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     const toml::array* arr = n->as_array();
@@ -68,12 +79,12 @@ class TableReader {
     out.clear();
     for (const auto& e : *arr) out.push_back(element_number(e, key));
   }
-  void point(const std::string& key, std::optional<Point2>& out) {
+  void read(const std::string& key, std::optional<Point2>& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     out = to_point(*n, key);
   }
-  void points(const std::string& key, std::vector<Point2>& out) {
+  void read(const std::string& key, std::vector<Point2>& out, FieldUse) {
     const toml::node* n = take(key);
     if (!n) return;
     const toml::array* arr = n->as_array();
@@ -155,24 +166,8 @@ std::string quoted(const std::string& s) {
   }
   return out + "\"";
 }
-std::string pair_text(const Point2& p) {
-  std::string s(1, '[');
-  s.append(num(p.e_m)).append(", ").append(num(p.n_m)).append("]");
-  return s;
-}
 
 // ---- the field table ---------------------------------------------------------------
-
-/// How a field takes part in reading and in the CS-FUB cache key.
-struct FieldUse {
-  /// The field changes what a CS-FUB cache holds (docs/csfub.md, "Cache"), so it is part
-  /// of csfub_cache_key_text.
-  bool cache_key = false;
-  /// +inf / -inf are valid values (k_factor = inf is a flat Earth).
-  bool allow_inf = false;
-};
-constexpr FieldUse kPlain{};
-constexpr FieldUse kKeyed{.cache_key = true};
 
 /// Every scenario field, once: its table, its key, the member it binds and how it is
 /// used. Parsing, printing and the cache key are visitors over this one list, so a new
@@ -246,26 +241,9 @@ class FieldReader {
     close_table();
     top_.reject_unknown();
   }
-  void field(const std::string& key, double& out, FieldUse use) {
-    if (TableReader* r = current()) r->number(key, out, use.allow_inf);
-  }
-  void field(const std::string& key, int& out, FieldUse) {
-    if (TableReader* r = current()) r->integer(key, out);
-  }
-  void field(const std::string& key, bool& out, FieldUse) {
-    if (TableReader* r = current()) r->boolean(key, out);
-  }
-  void field(const std::string& key, std::string& out, FieldUse) {
-    if (TableReader* r = current()) r->string(key, out);
-  }
-  void field(const std::string& key, std::vector<double>& out, FieldUse) {
-    if (TableReader* r = current()) r->numbers(key, out);
-  }
-  void field(const std::string& key, std::optional<Point2>& out, FieldUse) {
-    if (TableReader* r = current()) r->point(key, out);
-  }
-  void field(const std::string& key, std::vector<Point2>& out, FieldUse) {
-    if (TableReader* r = current()) r->points(key, out);
+  template <class T>
+  void field(const std::string& key, T& out, FieldUse use) {
+    if (TableReader* r = current()) r->read(key, out, use);
   }
 
  private:
@@ -289,8 +267,11 @@ std::string value_text(double v) { return num(v); }
 std::string value_text(int v) { return std::to_string(v); }
 std::string value_text(bool v) { return v ? "true" : "false"; }
 std::string value_text(const std::string& v) { return quoted(v); }
-std::string value_text(const Point2& p) { return pair_text(p); }
-std::string value_text(const std::optional<Point2>& p) { return p ? pair_text(*p) : std::string("none"); }
+std::string value_text(const Point2& p) {
+  std::string out(1, '[');
+  return out.append(num(p.e_m)).append(", ").append(num(p.n_m)).append("]");
+}
+std::string value_text(const std::optional<Point2>& p) { return p ? value_text(*p) : std::string("none"); }
 template <class T>
 std::string value_text(const std::vector<T>& v) {
   std::string out(1, '[');
