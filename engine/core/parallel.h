@@ -17,7 +17,6 @@
 
 #include <algorithm>
 #include <cstddef>
-#include <iterator>
 #include <type_traits>
 #include <utility>
 
@@ -45,11 +44,10 @@ namespace skyrelay::parallel {
 
 /// The fork and join edges of one parallel region (see the file comment), at the
 /// addresses of its two members, so that regions, nested or concurrent, stay apart.
-/// Construct it on the calling thread, build the tasks' closure (capturing the
-/// RegionSync's address by value), then call `fork()` just before the TBB call. Each task
-/// calls `enter()` first and keeps the returned `Leave` alive until it ends; the
-/// destructor, on the calling thread once the region has ended (or is unwinding), takes
-/// the join edge.
+/// Construct it on the calling thread, wrap the body with `task()`, then call `fork()`
+/// just before the TBB call. Each task enters first (`enter()`) and keeps the returned
+/// `Leave` alive until it ends; the destructor, on the calling thread once the region has
+/// ended (or is unwinding), takes the join edge.
 class RegionSync {
  public:
   class Leave {
@@ -75,6 +73,16 @@ class RegionSync {
 #if defined(SKYRELAY_TSAN)
     __tsan_acquire(&join_);
 #endif
+  }
+
+  /// `body` as a TBB task of this region: it enters the region, then calls `body` with
+  /// the task's arguments (an index, a sub-range, or none).
+  template <class Body>
+  [[nodiscard]] auto task(const Body& body) {
+    return [region = this, &body](const auto&... args) {
+      const auto leave = enter(region);
+      body(args...);
+    };
   }
 
   /// The fork edge: everything this thread did so far happens before every task.
@@ -116,10 +124,7 @@ class RegionSync {
 template <class Range, class Body, class Partitioner = const oneapi::tbb::auto_partitioner>
 void for_range(const Range& range, const Body& body, Partitioner&& partitioner = {}) {
   RegionSync sync;
-  const auto task = [region = &sync, &body](const Range& sub) {
-    const auto leave = RegionSync::enter(region);
-    body(sub);
-  };
+  const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
   oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner));
 }
@@ -129,10 +134,7 @@ template <class Index, class Body>
 void for_each_index(Index first, Index last, const Body& body) {
   static_assert(std::is_integral_v<Index>);
   RegionSync sync;
-  const auto task = [region = &sync, &body](Index i) {
-    const auto leave = RegionSync::enter(region);
-    body(i);
-  };
+  const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
   oneapi::tbb::parallel_for(first, last, task);
 }
@@ -169,10 +171,7 @@ void sort(RandomIt first, RandomIt last) {
 template <class F>
 void in_arena(oneapi::tbb::task_arena& arena, const F& f) {
   RegionSync sync;
-  const auto task = [region = &sync, &f] {
-    const auto leave = RegionSync::enter(region);
-    f();
-  };
+  const auto task = sync.task(f);
   sync.fork();  // after the closure is built: the task reads it
   arena.execute(task);
 }

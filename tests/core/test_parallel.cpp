@@ -8,7 +8,6 @@
 #include <numeric>
 #include <random>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
 #include "core/parallel.h"
