@@ -46,10 +46,11 @@ function(skyrelay_add_library name)
                         PRIVATE ${ARG_PRIVATE_DEPS} skyrelay::warnings skyrelay::optimize)
 endfunction()
 
-# skyrelay_add_test_suite(<name> LIBS ...): one GoogleTest binary from every test_*.cpp in
-# the calling directory, registered with gtest_discover_tests.
+# skyrelay_add_test_suite(<name> LIBS ... [PROPERTIES ...]): one GoogleTest binary from
+# every test_*.cpp in the calling directory, registered with gtest_discover_tests (with
+# these ctest properties besides its label).
 function(skyrelay_add_test_suite name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;PROPERTIES" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   add_executable(${name} ${sources})
   target_compile_features(${name} PRIVATE cxx_std_20)
@@ -57,5 +58,5 @@ function(skyrelay_add_test_suite name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} skyrelay_test_support GTest::gtest GTest::gmock GTest::gtest_main
                         skyrelay::warnings skyrelay::optimize)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS ${name})
+                       PROPERTIES LABELS ${name} ${ARG_PROPERTIES})
 endfunction()

@@ -6,4 +6,5 @@ if(SKYRELAY_BUILD_LEARNING)
   find_package(Torch REQUIRED GLOBAL)  # GLOBAL: apps/, tests/ and benchmarks/ link its targets too
   add_subdirectory(encoders)
   add_subdirectory(rl)
+  add_subdirectory(eval)
 endif()

@@ -6,5 +6,7 @@ namespace skyrelay::cli {
 
 /// `skyrelay train` (cmd_train.cpp).
 void add_train_commands(CLI::App& root);
+/// `skyrelay evaluate` and `skyrelay experiment` (cmd_evaluate.cpp).
+void add_evaluate_commands(CLI::App& root);
 
 }  // namespace skyrelay::cli

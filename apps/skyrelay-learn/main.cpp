@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   for (const auto& w : compute.warnings) spdlog::warn("{}", w);
 
   cli::add_train_commands(app);
+  cli::add_evaluate_commands(app);
 
   return cli::run_program(app, argc, argv);
 }

@@ -5,7 +5,7 @@
 // its families with these summaries.
 //
 // Engine commands run in `skyrelay-engine`, which never links libtorch. The learning
-// commands (train; later evaluate, experiment) run in `skyrelay-learn`, the learning
+// commands (train, evaluate, experiment) run in `skyrelay-learn`, the learning
 // build: adding a row here with that program is all the front end needs.
 #include <array>
 #include <string_view>
@@ -38,6 +38,12 @@ inline constexpr std::array kCommandFamilies = {
                   "precompute and steps; one table (and --json)"},
     CommandFamily{"train", kLearnProgram,
                   "Offline RL: fit a representation (raw, PCA, AE, VAE) on a dataset, then train discrete CQL on it"},
+    CommandFamily{"evaluate", kLearnProgram,
+                  "Run a trained policy or a baseline in the simulator on held-out episodes: served users, "
+                  "CS-FUB-normalised return, optimality gap, time-to-feasible"},
+    CommandFamily{"experiment", kLearnProgram,
+                  "The full experiment: dataset, every representation x latent size x seed trained and evaluated, "
+                  "CSVs with bootstrap CIs, figures and REPORT.md"},
 };
 
 /// The family named `name`, or nullptr.

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
+#include <toml++/toml.h>
 
 #include <algorithm>
 #include <atomic>
@@ -89,7 +90,7 @@ EpisodeRows run_episode(const EpisodeInputs& in, long long k, int steps) {
   ep.index = k;
   ep.steps = steps;
   SplitMix64 rng = episode_rng(in.config.seed, k);
-  const std::uint64_t users_seed = rng.next();
+  const std::uint64_t users_seed = rng.next();  // dataset_users_seed(seed, k)
   const BehaviourKind kind = draw_policy(in.config.policies, rng.uniform());
   const std::uint64_t policy_seed = rng.next();
   ep.policy = static_cast<std::uint8_t>(kind);
@@ -319,6 +320,47 @@ std::string policy_mix_text(const PolicyMix& mix) {
   return s;
 }
 
+std::uint64_t dataset_users_seed(std::uint64_t seed, long long k) { return episode_rng(seed, k).next(); }
+
+DatasetSetup read_dataset_setup(const fs::path& path) {
+  h5::silence_errors();
+  h5::File f = h5::File::open(path, false);
+  const std::string name = path.string();
+  if (!f.has_attr("format") || f.string_attr("format") != kDatasetFormatName)
+    throw InputError(name + ": not a skyrelay dataset (no format attribute '" + kDatasetFormatName + "')");
+  if (f.int_attr("format_version") != kDatasetFormatVersion)
+    throw InputError(name + ": dataset format version " + std::to_string(f.int_attr("format_version")) +
+                     ", this skyrelay reads " + std::to_string(kDatasetFormatVersion));
+  if (f.int_attr("complete_transitions") != f.int_attr("transitions_target"))
+    throw InputError(name + ": incomplete dataset; finish it with --resume");
+  const std::string text = f.string_attr("config_toml");
+  const std::size_t split = text.find("\n[dataset]\n");
+  if (split == std::string::npos) throw InputError(name + ": config_toml has no [dataset] table");
+  DatasetSetup d;
+  d.scenario = parse_scenario(text.substr(0, split + 1), name);
+  try {
+    const toml::table t = toml::parse(text.substr(split + 1));
+    const auto& ds = *t["dataset"].as_table();
+    DatasetConfig& c = d.config;
+    c.transitions = ds["transitions"].value<long long>().value();
+    c.seed = static_cast<std::uint64_t>(ds["seed"].value<long long>().value());
+    c.episode_steps = static_cast<int>(ds["episode_steps"].value<long long>().value());
+    c.deflate_level = static_cast<int>(ds["deflate_level"].value<long long>().value());
+    for (int k = 0; k < kBehaviourCount; ++k) c.policies.weights[k] = ds["policies"][kBehaviourNames[k]].value<double>().value();
+    c.behaviour.centroid_agl_m = ds["behaviour"]["centroid_agl_m"].value<double>().value();
+    c.behaviour.oracle_epsilon = ds["behaviour"]["oracle_epsilon"].value<double>().value();
+    c.observation.window_cells = static_cast<int>(ds["observation"]["window_cells"].value<long long>().value());
+    c.observation.channels.clear();
+    for (const auto& ch : *ds["observation"]["channels"].as_array()) c.observation.channels.push_back(ch.value<std::string>().value());
+    c.observation.backhaul_level_step_m = ds["observation"]["backhaul_level_step_m"].value<double>().value();
+  } catch (const std::exception& e) {
+    throw InputError(name + ": config_toml's [dataset] tables do not parse (" + e.what() + ")");
+  }
+  validate_dataset_config(d.config, d.scenario);
+  d.episodes = f.int_attr("complete_episodes");
+  return d;
+}
+
 int resolved_episode_steps(const DatasetConfig& c, const Scenario& s) {
   return c.episode_steps < 0 ? s.uav.steps : c.episode_steps;
 }
@@ -343,7 +385,12 @@ void validate_dataset_config(const DatasetConfig& c, const Scenario& s) {
   validate_observation_config(c.observation);
 }
 
-std::string dataset_config_toml(const Scenario& s, const DatasetConfig& c) {
+std::string dataset_config_toml(const Scenario& scenario, const DatasetConfig& c) {
+  // A terrain stack given relative to the scenario file is stored as an absolute path, so
+  // the file's config reopens the same world from anywhere (read_dataset_setup).
+  Scenario s = scenario;
+  if (s.terrain.stack != "auto" && fs::path(s.terrain.stack).is_relative() && !s.source_file.empty())
+    s.terrain.stack = fs::absolute(s.source_file.parent_path() / s.terrain.stack).lexically_normal().string();
   std::ostringstream o;
   o << scenario_to_toml(s) << "\n[dataset]\ntransitions = " << c.transitions << "\nseed = " << c.seed
     << "\nepisode_steps = " << resolved_episode_steps(c, s) << "\ndeflate_level = " << c.deflate_level

@@ -56,6 +56,7 @@ void validate_dataset_config(const DatasetConfig& c, const Scenario& s);
 int resolved_episode_steps(const DatasetConfig& c, const Scenario& s);
 /// The resolved configuration as TOML: the scenario (scenario_to_toml), then [dataset]
 /// tables. Stored in the file and compared on --resume.
+/// (A terrain stack path relative to the scenario file is written as an absolute path.)
 std::string dataset_config_toml(const Scenario& s, const DatasetConfig& c);
 
 /// How one run writes its file (none of it changes the arrays).
@@ -109,6 +110,22 @@ struct DatasetSummary {
 /// in parallel (parallel::for_each_index); the arrays do not depend on the thread count.
 DatasetSummary generate_dataset(const RelayWorld& world, const DatasetConfig& c, const DatasetRunOptions& options,
                                 Progress* progress = nullptr);
+
+/// Seed of the user trajectories of episode k of a dataset made with `seed` (what
+/// generate_dataset passes to generate_user_trajectories). Evaluation uses it to keep
+/// its episodes out of the dataset.
+std::uint64_t dataset_users_seed(std::uint64_t seed, long long k);
+
+/// What a dataset file was made from: its scenario and dataset config, read back from
+/// its config_toml attribute, and its episode count.
+struct DatasetSetup {
+  Scenario scenario;
+  DatasetConfig config;
+  long long episodes = 0;
+};
+/// Reads the setup of a complete dataset file (attributes only). InputError (one line,
+/// naming the file) as read_dataset_info, or when its config text does not parse.
+DatasetSetup read_dataset_setup(const std::filesystem::path& path);
 
 /// Summary of a dataset file, for `skyrelay dataset info`.
 struct DatasetInfo {

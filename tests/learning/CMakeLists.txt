@@ -1,6 +1,14 @@
 # Tests of learning/encoders and learning/rl (libtorch): one GoogleTest binary, plus the
 # independent references: PyTorch for the CQL loss and its gradients, numpy's SVD for PCA.
-skyrelay_add_test_suite(skyrelay_learning_tests LIBS skyrelay::rl skyrelay::encoders skyrelay::dataset)
+# Every test process shares one small dataset (learning_fixtures.h): LearningData.fresh
+# empties its folder first, so each ctest run generates it anew.
+set(SKYRELAY_LEARNING_DATA ${CMAKE_CURRENT_BINARY_DIR}/shared-data)
+add_test(NAME LearningData.fresh COMMAND ${CMAKE_COMMAND} -E rm -rf ${SKYRELAY_LEARNING_DATA})
+set_tests_properties(LearningData.fresh PROPERTIES FIXTURES_SETUP learning_data LABELS skyrelay_learning_tests)
+skyrelay_add_test_suite(skyrelay_learning_tests LIBS skyrelay::eval skyrelay::rl skyrelay::encoders skyrelay::dataset
+  PROPERTIES FIXTURES_REQUIRED learning_data ENVIRONMENT SKYRELAY_LEARNING_DATA=${SKYRELAY_LEARNING_DATA})
+# The experiment test draws the figures with Debian's Python (matplotlib).
+target_compile_definitions(skyrelay_learning_tests PRIVATE SKYRELAY_TEST_PYTHON="${SKYRELAY_DEBIAN_PYTHON}")
 
 # Writes a CQL loss case (weights, batch, loss, gradients) or a PCA case for the Python check.
 add_executable(skyrelay_learning_case tools/learning_case.cpp)

@@ -1,0 +1,453 @@
+#!/usr/bin/env python3
+"""Figures 2-5 and REPORT.md of a skyrelay experiment folder, from its CSVs.
+
+`skyrelay experiment` runs this after collecting; it can be rerun by hand:
+    python3 experiment_report.py --dir results/
+
+Reads profile.toml, data/dataset.json, summary.csv, results.csv, episodes.csv and
+timings.csv; writes fig2_coverage.png, fig3_breakdown.png, fig4_time_to_feasible.png,
+fig5_latent_ablation.png and REPORT.md (each atomically: temp file, then rename).
+The claims table follows fixed rules on the 95 % bootstrap CIs (docs/evaluation.md).
+"""
+import argparse
+import csv
+import math
+import os
+import tomllib
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+BASELINES = ["random", "centroid", "coverage", "oracle", "oracle-steer", "oracle-standing"]
+REPR_LABEL = {"raw": "raw", "pca": "PCA", "ae": "AE", "vae": "VAE"}
+
+
+def atomic_write(path, text):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def save_fig(fig, path):
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def fnum(s):
+    return float("nan") if s in ("nan", "") else float(s)
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+class Summary:
+    def __init__(self, rows):
+        self.rows = {(r["method"], r["metric"]): r for r in rows}
+        self.methods = []
+        self.repr = {}
+        self.latent = {}
+        for r in rows:
+            if r["method"] not in self.methods:
+                self.methods.append(r["method"])
+                self.repr[r["method"]] = r["repr"]
+                self.latent[r["method"]] = int(r["latent"])
+
+    def get(self, method, metric):
+        r = self.rows[(method, metric)]
+        return fnum(r["mean"]), fnum(r["ci95_lo"]), fnum(r["ci95_hi"]), int(r["n"])
+
+    def learned(self):
+        return [m for m in self.methods if self.repr[m] != "baseline"]
+
+    def baselines(self):
+        return [m for m in self.methods if self.repr[m] == "baseline"]
+
+
+def fmt_ci(s, method, metric, digits=3):
+    mean, lo, hi, n = s.get(method, metric)
+    if math.isnan(mean):
+        return "n/a"
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def compare_less(s, a, b, metric):
+    """'less' if a's CI lies wholly below b's, 'greater' if wholly above, else 'overlap'."""
+    ma, la, ha, _ = s.get(a, metric)
+    mb, lb, hb, _ = s.get(b, metric)
+    if any(math.isnan(x) for x in (ha, lb, la, hb)):
+        return "undefined"
+    if ha < lb:
+        return "less"
+    if la > hb:
+        return "greater"
+    return "overlap"
+
+
+def combine(results):
+    """All 'yes' -> confirmed; any 'no' -> refuted; else inconclusive."""
+    if results and all(r == "yes" for r in results):
+        return "confirmed"
+    if any(r == "no" for r in results):
+        return "refuted"
+    return "inconclusive (CI overlap)"
+
+
+def claims(s, main_dz):
+    learned = s.learned()
+    latent_main = [m for m in learned if s.latent[m] == main_dz]
+    out = []
+    have = lambda m: m in s.methods  # noqa: E731
+
+    def ev(m, metric, digits=3):
+        return f"{m} {fmt_ci(s, m, metric, digits)}"
+
+    # (a) raw has the lowest average and peak served.
+    if have("raw") and latent_main:
+        res, evid = [], []
+        for metric in ("avg_served", "peak_served"):
+            for m in latent_main:
+                c = compare_less(s, "raw", m, metric)
+                res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+            evid.append(metric + ": " + "; ".join(ev(m, metric, 2) for m in ["raw"] + latent_main))
+        out.append(("(a) raw-state CQL has the lowest average and peak served", " / ".join(evid), combine(res)))
+    # (b) VAE best overall (CS-FUB-normalised return).
+    vae = f"vae-{main_dz}"
+    if have(vae):
+        others = [m for m in learned if m != vae]
+        res = []
+        for m in others:
+            c = compare_less(s, m, vae, "normalised_return")
+            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        out.append(("(b) CQL+VAE is best overall (normalised return, vs every other learned run)",
+                    "; ".join(ev(m, "normalised_return") for m in [vae] + others), combine(res)))
+    # (c) PCA competitive: not significantly below the best learned method.
+    pca = f"pca-{main_dz}"
+    if have(pca):
+        best = max(learned, key=lambda m: s.get(m, "normalised_return")[0])
+        c = compare_less(s, pca, best, "normalised_return") if best != pca else "overlap"
+        verdict = "refuted" if c == "less" else ("confirmed" if c in ("overlap", "greater") else "inconclusive (CI overlap)")
+        out.append(("(c) PCA is competitive (its normalised-return CI reaches the best learned run's)",
+                    f"{ev(pca, 'normalised_return')}; best {ev(best, 'normalised_return')}", verdict))
+    # (d) AE and PCA reach feasibility faster than VAE (time to >= 1 user, steps).
+    ae = f"ae-{main_dz}"
+    if have(vae) and have(ae) and have(pca):
+        res = []
+        for m in (ae, pca):
+            c = compare_less(s, m, vae, "ttf_one_steps")
+            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        out.append(("(d) AE/PCA reach feasibility faster than VAE (steps to >= 1 user served, reached episodes)",
+                    "; ".join(ev(m, "ttf_one_steps", 1) + f" (reached {s.get(m, 'ttf_one_reached')[0]:.2f})"
+                              for m in (ae, pca, vae)), combine(res)))
+    # (e) d_z = main is the best trade-off: per representation, main_dz not beaten by another size.
+    res, evid = [], []
+    for r in ("pca", "ae", "vae"):
+        sizes = sorted(s.latent[m] for m in learned if s.repr[m] == r)
+        if main_dz not in sizes or len(sizes) < 2:
+            continue
+        main = f"{r}-{main_dz}"
+        for d in sizes:
+            if d == main_dz:
+                continue
+            c = compare_less(s, f"{r}-{d}", main, "normalised_return")
+            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        evid.append(f"{REPR_LABEL[r]}: " + ", ".join(
+            f"{d}: {fmt_ci(s, f'{r}-{d}', 'normalised_return')}" for d in sizes))
+    if evid:
+        out.append((f"(e) d_z = {main_dz} is the best trade-off (its normalised return beats the other sizes)",
+                    "; ".join(evid), combine(res)))
+    # (f) latent policies reach feasible service faster than raw.
+    if have("raw") and latent_main:
+        res = []
+        for m in latent_main:
+            c = compare_less(s, m, "raw", "ttf_one_steps")
+            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        out.append(("(f) latent policies reach feasible service faster than raw (steps to >= 1 user served)",
+                    "; ".join(ev(m, "ttf_one_steps", 1) for m in ["raw"] + latent_main), combine(res)))
+    return out
+
+
+def method_label(s, m):
+    if s.repr[m] == "baseline":
+        return m
+    if s.repr[m] == "raw":
+        return "CQL raw"
+    return f"CQL {REPR_LABEL[s.repr[m]]} {s.latent[m]}"
+
+
+def fig_coverage(s, methods, path):
+    metrics = [("avg_served", "Average served users", "users"), ("peak_served", "Peak served users", "users"),
+               ("normalised_return", "CS-FUB-normalised return", "fraction of N*")]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    colors = ["#7f7f7f" if s.repr[m] == "baseline" else "#1f77b4" for m in methods]
+    for ax, (metric, title, unit) in zip(axes, metrics):
+        means, err = [], [[], []]
+        for m in methods:
+            mean, lo, hi, _ = s.get(m, metric)
+            means.append(0 if math.isnan(mean) else mean)
+            err[0].append(0 if math.isnan(lo) else mean - lo)
+            err[1].append(0 if math.isnan(hi) else hi - mean)
+        ax.bar(range(len(methods)), means, yerr=err, color=colors, capsize=3)
+        ax.set_xticks(range(len(methods)))
+        ax.set_xticklabels([method_label(s, m) for m in methods], rotation=60, ha="right", fontsize=8)
+        ax.set_title(title)
+        ax.set_ylabel(unit)
+        ax.grid(axis="y", alpha=0.3)
+    fig.legend(handles=[plt.Rectangle((0, 0), 1, 1, color="#1f77b4"), plt.Rectangle((0, 0), 1, 1, color="#7f7f7f")],
+               labels=["CQL (learned)", "baseline"], loc="upper right")
+    fig.suptitle("Coverage per method: mean over seeds, bars = bootstrap 95 % CI")
+    save_fig(fig, path)
+
+
+def fig_breakdown(s, methods, path):
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.8), sharey=True)
+    parts = [(["csfub_full", "csfub_partial", "csfub_none"], ["all U achievable", "some achievable", "none achievable"],
+              "CS-FUB breakdown (what the bound allows)"),
+             (["served_all", "served_some", "served_none"], ["all U served", "some served", "none served"],
+              "Realised breakdown (what the policy achieved)")]
+    colors = ["#2ca02c", "#ffbf00", "#d62728"]
+    for ax, (keys, labels, title) in zip(axes, parts):
+        bottom = [0.0] * len(methods)
+        for k, lab, c in zip(keys, labels, colors):
+            vals = [100 * max(0.0, s.get(m, k)[0]) for m in methods]
+            ax.bar(range(len(methods)), vals, bottom=bottom, color=c, label=lab)
+            bottom = [b + v for b, v in zip(bottom, vals)]
+        ax.set_xticks(range(len(methods)))
+        ax.set_xticklabels([method_label(s, m) for m in methods], rotation=60, ha="right", fontsize=8)
+        ax.set_title(title)
+        ax.set_ylabel("share of evaluation steps, %")
+        ax.legend(fontsize=8, loc="lower right")
+    save_fig(fig, path)
+
+
+def fig_ttf(s, episodes, methods, path):
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    for ax, (key, title) in zip(axes, [("ttf_one", "Time to >= 1 user served"),
+                                       ("ttf_all", "Time to all achievable users served")]):
+        for m in methods:
+            rows = [e for e in episodes if e["method"] == m and e[key + "_achievable"] == "1"]
+            if not rows:
+                continue
+            steps = sorted(int(e[key + "_steps"]) for e in rows if int(e[key + "_steps"]) >= 0)
+            n = len(rows)
+            xs, ys = [0], [0.0]
+            for i, v in enumerate(steps):
+                xs += [v, v]
+                ys += [ys[-1], (i + 1) / n]
+            if steps:
+                xs.append(max(max(steps), 1) * 1.05)
+                ys.append(len(steps) / n)
+            style = "--" if s.repr[m] == "baseline" else "-"
+            ax.step(xs, ys, where="post", linestyle=style, label=method_label(s, m))
+        ax.set_title(title + " (episodes where it is achievable)")
+        ax.set_xlabel("steps since episode start (1 step = 1 s)")
+        ax.set_ylabel("fraction of episodes reached by then")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7, loc="lower right")
+    save_fig(fig, path)
+
+
+def fig_ablation(s, path):
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for ax, (metric, title, unit) in zip(axes, [("normalised_return", "CS-FUB-normalised return", "fraction of N*"),
+                                                ("avg_served", "Average served users", "users")]):
+        for r, marker in (("pca", "s"), ("ae", "^"), ("vae", "o")):
+            ms = sorted((s.latent[m], m) for m in s.learned() if s.repr[m] == r)
+            if not ms:
+                continue
+            xs = [d for d, _ in ms]
+            vals = [s.get(m, metric) for _, m in ms]
+            ax.errorbar(xs, [v[0] for v in vals], yerr=[[v[0] - v[1] for v in vals], [v[2] - v[0] for v in vals]],
+                        marker=marker, capsize=3, label=f"CQL {REPR_LABEL[r]}")
+        if "raw" in s.methods:
+            mean, lo, hi, _ = s.get("raw", metric)
+            if not math.isnan(mean):
+                ax.axhline(mean, color="k", linestyle=":", label="CQL raw (no latent)")
+                ax.axhspan(lo, hi, color="k", alpha=0.08)
+        dims = sorted({s.latent[m] for m in s.learned() if s.latent[m] > 0})
+        if dims:
+            ax.set_xticks(dims)
+            ax.set_xlim(dims[0] * 0.8 - 1, dims[-1] * 1.1 + 1)
+        ax.set_xlabel("latent dimension d_z")
+        ax.set_ylabel(unit)
+        ax.set_title(title + " vs d_z (bars: 95 % CI)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    save_fig(fig, path)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dir", required=True, help="experiment folder")
+    a = ap.parse_args()
+    d = a.dir
+    with open(os.path.join(d, "profile.toml"), "rb") as f:
+        profile = tomllib.load(f)
+    with open(os.path.join(d, "profile.toml")) as f:
+        profile_text = f.read()
+    dataset = {}
+    dj = os.path.join(d, "data", "dataset.json")
+    if os.path.exists(dj):
+        import json
+        with open(dj) as f:
+            dataset = json.load(f)
+    s = Summary(read_csv(os.path.join(d, "summary.csv")))
+    episodes = read_csv(os.path.join(d, "episodes.csv"))
+    timings = read_csv(os.path.join(d, "timings.csv"))
+    dims = sorted({s.latent[m] for m in s.learned() if s.latent[m] > 0})
+    main_dz = 64 if 64 in dims else (dims[len(dims) // 2] if dims else 0)
+
+    methods = s.learned() + s.baselines()
+    fig_coverage(s, methods, os.path.join(d, "fig2_coverage.png"))
+    fig_breakdown(s, methods, os.path.join(d, "fig3_breakdown.png"))
+    ttf_methods = [m for m in s.learned() if s.repr[m] == "raw" or s.latent[m] == main_dz] + \
+                  [m for m in ("centroid", "oracle", "oracle-standing") if m in s.methods]
+    fig_ttf(s, episodes, ttf_methods, os.path.join(d, "fig4_time_to_feasible.png"))
+    fig_ablation(s, os.path.join(d, "fig5_latent_ablation.png"))
+
+    L = []
+    L.append(f"# skyrelay experiment: profile `{profile.get('name')}`\n")
+    L.append("CQL on raw, PCA, AE and VAE representations of the observations, evaluated greedily in the simulator "
+             "(exact CS-FUB at every step) on held-out user trajectories, against the behaviour policies and the "
+             "oracles. Every number is a mean over training seeds with its percentile-bootstrap 95 % CI "
+             "(10,000 resamples); each seed also draws its own held-out episodes.\n")
+    L.append("## Setup\n")
+    L.append(f"- scenario `{profile['scenario']}`; dataset {profile['transitions']} transitions "
+             f"(seed {profile['dataset_seed']}); {profile['seeds']} seeds; CQL {profile['cql_steps']} gradient steps "
+             f"per run; AE/VAE {profile['encoder_epochs']} epochs on "
+             f"{profile['fit_rows'] or 'all'} rows; {profile['eval_episodes']} evaluation episodes of "
+             f"{profile['eval_steps']} steps per run.")
+    if dataset:
+        L.append(f"- dataset: {dataset['transitions']} transitions in {dataset['episodes']} episodes, "
+                 f"{dataset['observation_dim']} dims, {dataset['file_bytes'] / 1e6:.1f} MB, generated in "
+                 f"{dataset['seconds']:.0f} s.")
+    L.append("")
+    # Run times.
+    by = defaultdict(list)
+    for t in timings:
+        by[t["repr"] if t["repr"] != "baseline" else "baseline"].append(t)
+    total_train = sum(float(t["train_s"]) for t in timings)
+    total_eval = sum(float(t["eval_s"]) for t in timings)
+    L.append("## Measured run times\n")
+    L.append("| kind | jobs | train s / job | of it encoder fit s | CQL steps/s | eval s / job |")
+    L.append("|---|---|---|---|---|---|")
+    rates = {}
+    for k in ("raw", "pca", "ae", "vae", "baseline"):
+        ts = by.get(k)
+        if not ts:
+            continue
+        n = len(ts)
+        tr = sum(float(t["train_s"]) for t in ts) / n
+        fit = sum(float(t["encoder_fit_s"]) for t in ts) / n
+        sps = sum(float(t["cql_steps_per_s"]) for t in ts) / n
+        ev = sum(float(t["eval_s"]) for t in ts) / n
+        rates[k] = (fit, sps, ev, n)
+        L.append(f"| {k} | {n} | {tr:.1f} | {fit:.1f} | {sps:.0f} | {ev:.1f} |")
+    L.append(f"\nTotal: training {total_train / 60:.1f} min, evaluation {total_eval / 60:.1f} min"
+             + (f", dataset {dataset['seconds'] / 60:.1f} min." if dataset else "."))
+    # Paper-profile cost from these rates.
+    if profile.get("name") != "paper" and rates:
+        paper = dict(transitions=320000, cql_steps=1000000, seeds=3, epochs=10, eval_episodes=10, eval_steps=600)
+        fit_rows = profile["fit_rows"] or profile["transitions"]
+        fit_scale = (paper["transitions"] * paper["epochs"]) / (fit_rows * profile["encoder_epochs"])
+        ev_scale = (paper["eval_episodes"] * paper["eval_steps"]) / (profile["eval_episodes"] * profile["eval_steps"])
+        L.append("\n### Cost of the paper profile (320k transitions, 10^6 CQL steps, d_z 32/64/128, 3 seeds)\n")
+        L.append("Extrapolated from the rates measured above, not from a paper-sized run: CQL time = 10^6 / the "
+                 "measured steps/s (a step's cost does not depend on the dataset's size); encoder fits scale with "
+                 f"rows x epochs (x{fit_scale:.0f}); evaluation with episodes x steps (x{ev_scale:.1f}); the dataset "
+                 "with its transitions. PCA's fit is a randomised SVD on at most 20k rows and is scaled the same way, "
+                 "which overstates it.\n")
+        L.append("| kind | runs | hours per run |")
+        L.append("|---|---|---|")
+        total_h = 0.0
+        n_dims = 3
+        for k in ("raw", "pca", "ae", "vae"):
+            if k not in rates:
+                continue
+            fit, sps, ev, _ = rates[k]
+            h = (fit * fit_scale + (paper["cql_steps"] / sps if sps > 0 else float("nan")) + ev * ev_scale) / 3600
+            runs = paper["seeds"] * (1 if k == "raw" else n_dims)
+            total_h += h * runs
+            L.append(f"| {k} | {runs} | {h:.2f} |")
+        if "baseline" in rates:
+            h = rates["baseline"][2] * ev_scale / 3600
+            runs = paper["seeds"] * len(BASELINES)
+            total_h += h * runs
+            L.append(f"| baselines | {runs} | {h:.2f} |")
+        ds_h = dataset["seconds"] * paper["transitions"] / dataset["transitions"] / 3600 if dataset else 0.0
+        L.append(f"\nTotal on one such machine: about {total_h + ds_h:.0f} h ({ds_h:.1f} h of it the dataset). "
+                 + "With N shards (`--shard K/N`, each preparing or sharing the dataset): about "
+                 + ", ".join(f"{n}: {total_h / n + ds_h:.1f} h" for n in (4, 16, 64)) + ".")
+    L.append("")
+    # Calibration.
+    L.append("## Calibration\n")
+    if "oracle-standing" in s.methods:
+        L.append(f"- the standing oracle (UAV at p*(t) every step) scores a normalised return of "
+                 f"{fmt_ci(s, 'oracle-standing', 'normalised_return', 6)}; it must be exactly 1.")
+    worst = max((s.get(m, "normalised_return")[0] for m in methods if m != "oracle-standing"
+                 and not math.isnan(s.get(m, "normalised_return")[0])), default=float("nan"))
+    L.append(f"- the highest mean normalised return of any other policy: {worst:.4f} (N_srv <= N*(t) is checked at "
+             "every step, so no policy can exceed 1).")
+    L.append("")
+    # Tables.
+    L.append("## Results (mean [95 % CI] over seeds)\n")
+    cols = [("avg_served", "avg served", 2), ("peak_served", "peak served", 2),
+            ("normalised_return", "normalised return", 3), ("normalised_ratio", "undiscounted ratio", 3),
+            ("avg_gap", "gap N*-N_srv", 2), ("ttf_one_steps", "steps to >=1 served", 0),
+            ("ttf_one_reached", "reached >=1", 2), ("ttf_all_steps", "steps to all achievable", 0)]
+    L.append("| method | " + " | ".join(c[1] for c in cols) + " |")
+    L.append("|---|" + "---|" * len(cols))
+    for m in methods:
+        L.append(f"| {method_label(s, m)} | " + " | ".join(fmt_ci(s, m, k, dg) for k, _, dg in cols) + " |")
+    L.append("\nFeasibility breakdown, share of evaluation steps (mean over seeds):\n")
+    L.append("| method | CS-FUB full | partial | none | served all | some | none |")
+    L.append("|---|---|---|---|---|---|---|")
+    for m in methods:
+        L.append(f"| {method_label(s, m)} | " + " | ".join(
+            f"{100 * s.get(m, k)[0]:.1f} %" for k in ("csfub_full", "csfub_partial", "csfub_none", "served_all",
+                                                      "served_some", "served_none")) + " |")
+    L.append("")
+    # Claims.
+    L.append("## The paper's claims\n")
+    L.append(f"Rules: learned methods are compared at d_z = {main_dz}; 'A below B' holds when A's 95 % CI lies "
+             "wholly below B's, and fails when it lies wholly above; a claim is confirmed when every comparison it "
+             "needs holds, refuted when one fails, and otherwise inconclusive. Nothing was tuned toward a claim.\n")
+    L.append("| claim | measured evidence | verdict |")
+    L.append("|---|---|---|")
+    for c, e, v in claims(s, main_dz):
+        L.append(f"| {c} | {e} | **{v}** |")
+    L.append("")
+    L.append("## Figures\n")
+    for f, cap in (("fig1_csfub_map.png", "CS-FUB map of one held-out step: candidates, p*, served and unserved "
+                                           "users, the tau_a contour of p*"),
+                   ("fig2_coverage.png", "average served, peak served and CS-FUB-normalised return per method"),
+                   ("fig3_breakdown.png", "feasibility breakdown per method"),
+                   ("fig4_time_to_feasible.png", "CDF of time-to-feasible"),
+                   ("fig5_latent_ablation.png", "latent-dimension ablation")):
+        if os.path.exists(os.path.join(d, f)):
+            L.append(f"![{cap}]({f})\n")
+    L.append("## Resolved configs\n")
+    L.append("profile.toml:\n\n```toml\n" + profile_text.strip() + "\n```\n")
+    seen = set()
+    for t in timings:
+        r = t["repr"]
+        if r == "baseline" or r in seen:
+            continue
+        seen.add(r)
+        cfg = os.path.join(d, "runs", t["job"], "train", "config.toml")
+        if os.path.exists(cfg):
+            with open(cfg) as f:
+                L.append(f"Training config of `{t['job']}`:\n\n```toml\n" + f.read().strip() + "\n```\n")
+    atomic_write(os.path.join(d, "REPORT.md"), "\n".join(L) + "\n")
+
+
+if __name__ == "__main__":
+    main()
