@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "cli.h"
+#include "core/atomic_file.h"
 #include "mpi_world.h"
 #include "relay/csfub_output.h"
 #include "relay/episode.h"
 #include "relay/scenario.h"
+#include "relay/tightness.h"
 #include "relay/world.h"
 
 namespace skyrelay::cli {
@@ -169,6 +171,51 @@ void add_breakdown(CLI::App& parent) {
   });
 }
 
+void add_tightness(CLI::App& parent) {
+  struct Options {
+    std::string scenario = kDefaultScenarioName;
+    int episodes = 3;
+    std::uint64_t first_seed = 1;
+    int every = 20;
+    int steps = -1;
+    std::string out;
+    TightnessConfig config;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = parent.add_subcommand(
+      "tightness", "How tight the CS-FUB is: N* over P_t against N** over a dense set (100 m sites x 15 m "
+                   "altitudes), and what an adaptive refinement of P_t recovers, at what cost per step");
+  cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name")->capture_default_str();
+  cmd->add_option("--episodes", o->episodes, "Episodes (user seeds --seed, --seed + 1, ...)")->capture_default_str();
+  cmd->add_option("--seed", o->first_seed, "Seed of the first episode")->capture_default_str();
+  cmd->add_option("--every", o->every, "Evaluate every N-th step (the dense set costs seconds per step)")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Steps per episode (-1: the scenario's)")->capture_default_str();
+  cmd->add_option("--spacing", o->config.dense_spacing_m, "Dense set: site spacing, m")->capture_default_str();
+  cmd->add_option("--agl-step", o->config.dense_agl_step_m, "Dense set: altitude spacing, m")->capture_default_str();
+  cmd->add_option("--min-agl", o->config.dense_min_agl_m, "Dense set: lowest altitude, m AGL")->capture_default_str();
+  cmd->add_option("--max-agl", o->config.dense_max_agl_m, "Dense set: highest altitude, m AGL")->capture_default_str();
+  cmd->add_option("--refine-starts", o->config.refine_starts, "Refinement: climbs from the best N candidates of P_t")
+      ->capture_default_str();
+  cmd->add_option("--refine-moves", o->config.refine_moves, "Refinement: moves per climb")->capture_default_str();
+  cmd->add_option("--refine-coarse", o->config.refine_coarse_steps,
+                  "Refinement: first move size of a climb, lattice steps (halved at each local maximum)")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Per-step CSV (optional; written atomically)");
+  cmd->footer("Prints a Markdown table: the share of steps where P_t falls short of the dense set, by how many users, "
+              "the share of those the refinement recovers, and each mode's time per step (docs/csfub.md).");
+  cmd->callback([o] {
+    const Scenario s = load_scenario(find_scenario_file(o->scenario));
+    const auto world = open_relay_world(s, progress());
+    validate_tightness_config(o->config, s);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto steps = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());
+    if (!o->out.empty()) write_file_atomic(o->out, tightness_csv(steps));
+    std::printf("%s", tightness_table(steps).c_str());
+    spdlog::info("csfub tightness: {} steps of {} episodes in {:.1f} s{}", steps.size(), o->episodes,
+                 seconds_since(t0), o->out.empty() ? std::string() : " -> " + o->out);
+  });
+}
+
 }  // namespace
 
 void add_csfub_commands(CLI::App& root) {
@@ -177,6 +224,7 @@ void add_csfub_commands(CLI::App& root) {
   add_precompute(*csfub);
   add_run(*csfub);
   add_breakdown(*csfub);
+  add_tightness(*csfub);
 }
 
 }  // namespace skyrelay::cli
