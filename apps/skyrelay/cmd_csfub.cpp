@@ -49,6 +49,7 @@ struct BreakdownCommandOptions {
   std::uint64_t first_seed = 1;         ///< seed of the first episode
   std::string bs;                       ///< "E,N": override the base-station position
   double start_radius_m = -1.0;         ///< override users.start_radius_m when >= 0
+  std::string png;                      ///< optional figure
 };
 
 
@@ -150,6 +151,7 @@ void add_breakdown(CLI::App& parent) {
   cmd->add_option("--seed", o->first_seed, "Seed of the first episode (then +1 per episode)");
   cmd->add_option("--bs", o->bs, "Override the base-station position, 'E,N' in m (ITM)");
   cmd->add_option("--start-radius", o->start_radius_m, "Override users.start_radius_m, m (negative: keep the scenario's)");
+  cmd->add_option("--png", o->png, "Also draw the breakdown as a figure (PNG)");
   cmd->callback([o] {
     Scenario s = load_scenario(find_scenario_file(o->scenario));
     if (o->episodes < 1) throw InputError("--episodes: expected >= 1");
@@ -168,6 +170,8 @@ void add_breakdown(CLI::App& parent) {
       std::printf("seed %llu: %s\n", static_cast<unsigned long long>(b.seeds[k]), breakdown_text(b.episodes[k]).c_str());
     std::printf("total (%d episodes, bs %.0f,%.0f): %s\n", o->episodes, s.bs.e_m, s.bs.n_m,
                 breakdown_text(b.total).c_str());
+    if (!o->png.empty())
+      write_breakdown_png(b, "CS-FUB feasibility breakdown: scenario " + s.name + ", cached bound", o->png);
   });
 }
 

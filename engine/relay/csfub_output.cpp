@@ -349,4 +349,53 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   figure::write_png(fig, path);
 }
 
+void write_breakdown_png(const CsfubBreakdown& b, const std::string& title, const std::filesystem::path& path) {
+  if (b.episodes.empty()) throw InputError("breakdown figure: no episodes");
+  const double scale = 0.55;
+  const int lh = figure::line_height_px(scale);
+  const int bar_h = std::max(14, lh), gap = 6, left = 110, bar_w = 560, top = 3 * lh + 10;
+  const int rows = static_cast<int>(b.episodes.size()) + 1;
+  const int height = top + rows * (bar_h + gap) + gap + 3 * lh + 20;
+  const std::string subtitle = "share of steps per feasibility class of N*(t), per episode (seed) and for all episodes";
+  const char* names[3] = {"none achievable (N* = 0)", "partial (0 < N* < U)", "full (N* = U)"};
+  int legend_w = left;
+  for (const char* n : names) legend_w += bar_h + 12 + figure::text_width_px(n, scale);
+  const int width = std::max({left + bar_w + 40, 20 + figure::text_width_px(title, scale * 1.2),
+                              20 + figure::text_width_px(subtitle, scale), legend_w + 10});
+  cv::Mat img(height, width, CV_8UC3, figure::kPaper);
+  figure::text(img, title, {10, lh + 4}, scale * 1.2, figure::kInk, 1);
+  figure::text(img, subtitle, {10, 2 * lh + 8}, scale, figure::kNoteInk);
+  const cv::Scalar colours[3] = {cv::Scalar(40, 39, 214), cv::Scalar(0, 191, 255), cv::Scalar(44, 160, 44)};  // none, partial, full (BGR)
+  const auto bar = [&](int row, const FeasibilityCounts& c, const std::string& label) {
+    const int y = top + row * (bar_h + gap);
+    const double n = static_cast<double>(c[0] + c[1] + c[2]);
+    figure::text(img, label, {10, y + bar_h - 3}, scale);
+    int x = left;
+    for (int k : {2, 1, 0}) {  // full, partial, none from the left
+      const int w = n > 0 ? static_cast<int>(std::lround(bar_w * static_cast<double>(c[k]) / n)) : 0;
+      cv::rectangle(img, cv::Rect(x, y, std::min(w, left + bar_w - x), bar_h), colours[k], cv::FILLED);
+      x += w;
+    }
+    cv::rectangle(img, cv::Rect(left, y, bar_w, bar_h), figure::kInk, 1);
+  };
+  for (std::size_t i = 0; i < b.episodes.size(); ++i) bar(static_cast<int>(i), b.episodes[i], "seed " + std::to_string(b.seeds[i]));
+  bar(static_cast<int>(b.episodes.size()), b.total, "all");
+  // Axis ticks (0, 50, 100 %) and the legend.
+  const int axis_y = top + rows * (bar_h + gap) + lh;
+  for (int pct : {0, 25, 50, 75, 100}) {
+    const int x = left + bar_w * pct / 100;
+    const std::string t = std::to_string(pct) + " %";
+    figure::text(img, t, {x - figure::text_width_px(t, scale) / 2, axis_y}, scale, figure::kNoteInk);
+  }
+  int x = left;
+  const int ly = axis_y + lh + 8;
+  for (int k : {2, 1, 0}) {
+    cv::rectangle(img, cv::Rect(x, ly - bar_h + 4, bar_h, bar_h - 4), colours[k], cv::FILLED);
+    figure::text(img, names[k], {x + bar_h + 4, ly}, scale);
+    x += bar_h + 12 + figure::text_width_px(names[k], scale);
+  }
+  figure::write_png(img, path);
+}
+
 }  // namespace skyrelay
+

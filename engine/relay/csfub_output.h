@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/progress.h"
@@ -45,5 +46,11 @@ int default_figure_step(const CsfubEpisode& ep);
 void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
                      std::span<const std::uint8_t> grid_backhaul, const CsfubFigureOptions& options,
                      const std::filesystem::path& path);
+
+/// The feasibility breakdown as a figure: one horizontal bar per episode (its seed on the
+/// left), split into the shares of steps with N* = U (full), 0 < N* < U (partial) and
+/// N* = 0 (none), and a bar for all episodes together, with a legend and `title`.
+/// Writes a PNG atomically.
+void write_breakdown_png(const CsfubBreakdown& b, const std::string& title, const std::filesystem::path& path);
 
 }  // namespace skyrelay

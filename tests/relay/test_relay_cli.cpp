@@ -79,10 +79,18 @@ TEST(RelayCli, UsersPrecomputeAndRunEndToEnd) {
   std::size_t rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   EXPECT_EQ(rows, 31u);  // header + T = 30 steps
+  // The breakdown over episodes, with its figure; the tightness study, with its CSV.
+  r = test::run_skyrelay("-q csfub breakdown --scenario " + s + " --episodes 3 --png " + d + "/breakdown.png");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("total (3 episodes"));
+  r = test::run_skyrelay("-q csfub tightness --scenario " + s + " --episodes 1 --every 10 --spacing 400 --out " + d +
+                         "/tight.csv");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("| steps evaluated | 4 |"));  // t = 0, 10, 20, 30
   auto outs = f.outputs();
   std::sort(outs.begin(), outs.end());
-  EXPECT_EQ(outs, (std::vector<std::string>{"c.csfub", "exact.csv", "run.csv", "run.geojson", "run.png", "u.csv",
-                                             "u.geojson"}));
+  EXPECT_EQ(outs, (std::vector<std::string>{"breakdown.png", "c.csfub", "exact.csv", "run.csv", "run.geojson", "run.png",
+                                             "tight.csv", "u.csv", "u.geojson"}));
 }
 
 TEST(RelayCli, RegionOutsideTheTerrain) {
