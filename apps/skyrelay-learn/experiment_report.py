@@ -102,6 +102,13 @@ def combine(results):
 
 def claims(s, main_dz):
     learned = s.learned()
+    if learned and all(s.get(m, "peak_served")[2] == 0 for m in learned):
+        # No learned run served anyone: every comparison between them is between zeros.
+        why = "no learned run served any user in any evaluation episode (peak served 0 for every seed)"
+        names = ["(a) raw-state CQL has the lowest average and peak served", "(b) CQL+VAE is best overall",
+                 "(c) PCA is competitive", "(d) AE/PCA reach feasibility faster than VAE",
+                 f"(e) d_z = {main_dz} is the best trade-off", "(f) latent policies reach feasible service faster than raw"]
+        return [(n, why, "inconclusive (CI overlap)") for n in names]
     latent_main = [m for m in learned if s.latent[m] == main_dz]
     out = []
     have = lambda m: m in s.methods  # noqa: E731
@@ -227,7 +234,7 @@ def fig_breakdown(s, methods, path):
     save_fig(fig, path)
 
 
-def fig_ttf(s, episodes, methods, path):
+def fig_ttf(s, episodes, methods, path, horizon):
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
     for ax, (key, title) in zip(axes, [("ttf_one", "Time to >= 1 user served"),
                                        ("ttf_all", "Time to all achievable users served")]):
@@ -241,13 +248,13 @@ def fig_ttf(s, episodes, methods, path):
             for i, v in enumerate(steps):
                 xs += [v, v]
                 ys += [ys[-1], (i + 1) / n]
-            if steps:
-                xs.append(max(max(steps), 1) * 1.05)
-                ys.append(len(steps) / n)
+            xs.append(horizon)  # censored episodes never arrive within the episode
+            ys.append(len(steps) / n)
             style = "--" if s.repr[m] == "baseline" else "-"
             ax.step(xs, ys, where="post", linestyle=style, label=method_label(s, m))
-        ax.set_title(title + " (episodes where it is achievable)")
+        ax.set_title(title + "\n(episodes where it is achievable; lines at 0 never reach it)", fontsize=10)
         ax.set_xlabel("steps since episode start (1 step = 1 s)")
+        ax.set_xlim(0, horizon)
         ax.set_ylabel("fraction of episodes reached by then")
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
@@ -310,7 +317,7 @@ def main():
     fig_breakdown(s, methods, os.path.join(d, "fig3_breakdown.png"))
     ttf_methods = [m for m in s.learned() if s.repr[m] == "raw" or s.latent[m] == main_dz] + \
                   [m for m in ("centroid", "oracle", "oracle-standing") if m in s.methods]
-    fig_ttf(s, episodes, ttf_methods, os.path.join(d, "fig4_time_to_feasible.png"))
+    fig_ttf(s, episodes, ttf_methods, os.path.join(d, "fig4_time_to_feasible.png"), profile["eval_steps"])
     fig_ablation(s, os.path.join(d, "fig5_latent_ablation.png"))
 
     L = []

@@ -256,6 +256,20 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   EXPECT_EQ(other.exit_code, 2) << other.output;
   EXPECT_NE(other.output.find("another experiment's profile"), std::string::npos) << other.output;
 
+  // A report script that fails is a run failure (exit 3); bad --shard and evaluate
+  // arguments are bad input.
+  const CommandResult script = run_skyrelay("--no-progress experiment --python /bin/false --collect " + (dir / "one").string());
+  EXPECT_EQ(script.exit_code, 3) << script.output;
+  EXPECT_NE(script.output.find("the report script"), std::string::npos) << script.output;
+  const CommandResult shard = run_skyrelay(common + "--shard 3 --out " + (dir / "bad").string());
+  EXPECT_EQ(shard.exit_code, 2) << shard.output;
+  EXPECT_NE(shard.output.find("--shard '3': expected K/N"), std::string::npos) << shard.output;
+  const CommandResult shard0 = run_skyrelay(common + "--shard 3/2 --out " + (dir / "bad").string());
+  EXPECT_EQ(shard0.exit_code, 2) << shard0.output;
+  const CommandResult neither = run_skyrelay("--no-progress evaluate --out " + (dir / "e.json").string());
+  EXPECT_EQ(neither.exit_code, 2) << neither.output;
+  EXPECT_NE(neither.output.find("give exactly one of --run RUN and --baseline NAME"), std::string::npos) << neither.output;
+
   // Standing oracle scores 1 and no policy more, in the collected summary too.
   std::istringstream in(read_text(dir / "one" / "summary.csv"));
   std::string line;
