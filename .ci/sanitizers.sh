@@ -16,7 +16,7 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSKYRELAY_SANITIZE=address,undefined -DSKYRELAY_BUILD_BENCHMARKS=OFF -DSKYRELAY_BUILD_LEARNING=OFF >/dev/null
 cmake --build build-asan --parallel "$jobs"
 stage "ASan+UBSan tests"
-ctest --test-dir build-asan --output-on-failure ${ASAN_EXCLUDE:+-E "$ASAN_EXCLUDE"}
+ctest --test-dir build-asan --output-on-failure -j "$jobs" ${ASAN_EXCLUDE:+-E "$ASAN_EXCLUDE"}
 
 # ThreadSanitizer: the LOS, coverage, CS-FUB and threading tests, once.
 # Debian's libtbb and libembree3 are not built with TSan; engine/core/parallel.h gives TSan
