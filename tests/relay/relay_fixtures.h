@@ -10,6 +10,7 @@
 #include "relay/simulator.h"
 #include "support/test_support.h"
 #include "terrain/prepare.h"
+#include "terrain/synthetic.h"
 #include "terrain/terrain_stack.h"
 
 namespace skyrelay::test {
@@ -43,6 +44,26 @@ inline Scenario scenario_on(const TerrainStack& t, int margin = 1) {
   s.bs.e_m = s.region.centre_e_m + 100.0;
   s.bs.n_m = s.region.centre_n_m + 100.0;
   s.terrain.stack = "in-memory";
+  return s;
+}
+
+/// Synthetic hills (500 m relief), a lake, forest and a town, `cells` x `cells` 400 m cells.
+inline TerrainStack hill_terrain(int cells, std::uint64_t seed) {
+  SyntheticTerrainOptions o;
+  o.cols = cells;
+  o.rows = cells;
+  o.seed = seed;
+  o.relief_m = 500;
+  return make_synthetic_terrain(o);
+}
+
+/// A scenario on hill_terrain: the region is the terrain less 2 cells on each side, 40-step
+/// episodes, users fast (60 m/s) and starting independently, so that the bound binds.
+inline Scenario hill_scenario(const TerrainStack& t) {
+  Scenario s = scenario_on(t, 2);
+  s.uav.steps = 40;
+  s.users.speed_mps = 60;
+  s.users.start_radius_m = 0;
   return s;
 }
 

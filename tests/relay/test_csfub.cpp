@@ -138,16 +138,8 @@ TEST(CsfubBound, RangeBoundIsConservativeAndTightPerModel) {
 struct HillWorld {
   std::unique_ptr<RelayWorld> world;
   explicit HillWorld(std::uint64_t seed = 3, double bs_shift_m = 0.0, int cells = 24) {
-    SyntheticTerrainOptions o;
-    o.cols = cells;
-    o.rows = cells;
-    o.seed = seed;
-    o.relief_m = 500;
-    TerrainStack t = make_synthetic_terrain(o);
-    Scenario s = test::scenario_on(t, 2);
-    s.uav.steps = 40;
-    s.users.speed_mps = 60;  // cover ground quickly in a short episode
-    s.users.start_radius_m = 0;  // independent starts: spread users, so the bound binds
+    TerrainStack t = test::hill_terrain(cells, seed);
+    Scenario s = test::hill_scenario(t);
     s.bs.e_m += bs_shift_m;
     world = std::make_unique<RelayWorld>(s, std::move(t));
   }

@@ -9,22 +9,13 @@
 #include "relay/mobility.h"
 #include "relay/tightness.h"
 #include "relay_fixtures.h"
-#include "terrain/synthetic.h"
 
 namespace skyrelay::test {
 namespace {
 
 std::unique_ptr<RelayWorld> hill_world(int cells, std::uint64_t seed, Scenario* out = nullptr) {
-  SyntheticTerrainOptions o;
-  o.cols = cells;
-  o.rows = cells;
-  o.seed = seed;
-  o.relief_m = 500;
-  TerrainStack t = make_synthetic_terrain(o);
-  Scenario s = scenario_on(t, 2);
-  s.uav.steps = 40;
-  s.users.speed_mps = 60;
-  s.users.start_radius_m = 0;
+  TerrainStack t = hill_terrain(cells, seed);
+  Scenario s = hill_scenario(t);
   s.candidates.dynamic = false;
   s.candidates.altitudes_agl_m = {60.0, 120.0, 180.0};
   if (out) *out = s;
