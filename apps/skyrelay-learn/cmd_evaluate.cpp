@@ -82,6 +82,7 @@ void add_evaluate(CLI::App& root) {
 }
 
 struct ExperimentCommandOptions {
+  ExperimentCommandOptions() { run.python = SKYRELAY_REPORT_PYTHON; }
   std::string profile = "quick";
   int seeds = 0;
   std::string shard = "1/1";

@@ -27,7 +27,7 @@ inline constexpr std::array kCommandFamilies = {
                   "RSSI raster from one transmitter to a receiver above every cell of a terrain stack"},
     CommandFamily{"scenario", kEngineProgram, "Relay scenarios: show the resolved config, export user trajectories"},
     CommandFamily{"csfub", kEngineProgram,
-                  "Candidate-set feasibility upper bound (CS-FUB): precompute, run, breakdown"},
+                  "Candidate-set feasibility upper bound (CS-FUB): precompute, run, breakdown, tightness"},
     CommandFamily{"dataset", kEngineProgram,
                   "Offline-RL dataset: behaviour-policy episodes with CS-FUB-normalised rewards, as D4RL-style HDF5"},
     CommandFamily{"demo", kEngineProgram,

@@ -103,7 +103,8 @@ struct ExperimentOptions {
   bool prepare_only = false;
   /// Collect after the jobs (an unsharded run does; shards leave it to --collect).
   bool collect = true;
-  /// Python interpreter with matplotlib that draws the figures and writes REPORT.md.
+  /// Python interpreter with matplotlib that draws the figures and writes REPORT.md
+  /// (skyrelay-learn defaults to the one the build found, /usr/bin/python3 on Debian).
   std::string python = "python3";
   /// The figure and report script (experiment_report.py).
   std::filesystem::path report_script;
