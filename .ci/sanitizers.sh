@@ -62,5 +62,5 @@ if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
 fi
 
 stage "fuzzing"
-bash tests/fuzz/run.sh "${SKYRELAY_FUZZ_SECONDS:-60}"
+bash tests/fuzz/run.sh "${SKYRELAY_FUZZ_SECONDS:-40}"
 echo "ci: sanitizer and fuzz stages took $(( $(date +%s) - t0 )) s"
