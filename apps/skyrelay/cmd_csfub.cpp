@@ -209,8 +209,8 @@ void add_tightness(CLI::App& parent) {
               "the share of those the refinement recovers, and each mode's time per step (docs/csfub.md).");
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
+    validate_tightness_config(o->config, s);  // before the terrain is loaded
     const auto world = open_relay_world(s, progress());
-    validate_tightness_config(o->config, s);
     const auto t0 = std::chrono::steady_clock::now();
     const auto steps = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());
     if (!o->out.empty()) write_file_atomic(o->out, tightness_csv(steps));

@@ -244,9 +244,8 @@ std::vector<TightnessStep> run_tightness(const RelayWorld& world, const Tightnes
                                          int episodes, int every_steps, int steps, Progress* progress) {
   if (episodes < 1) throw InputError("tightness: episodes must be >= 1");
   if (every_steps < 1) throw InputError("tightness: --every must be >= 1");
-  validate_tightness_config(c, world.scenario());
+  DenseCsfub dense(world, c);  // validates c
   const ExactCsfub exact(world);
-  DenseCsfub dense(world, c);
   using Clock = std::chrono::steady_clock;
   const auto secs = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
   std::vector<TightnessStep> out;
