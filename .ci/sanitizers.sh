@@ -57,7 +57,7 @@ if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
   tsan_suite core 'Parallel*'
   tsan_suite raycast
   tsan_suite coverage
-  tsan_suite relay '-Tightness.DenseSetEqualsABruteForce*'  # the brute force is serial: no parallel loop to check
+  tsan_suite relay '-Tightness.DenseSetEqualsABruteForce*:Tightness.RefinementWithoutABudgetLimit*'  # serial comparisons: no parallel loop of their own to check
   tsan_suite cli 'Determinism*'  # runs the TSan-built CLI with --threads 1 and 2
 fi
 

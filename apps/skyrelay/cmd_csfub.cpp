@@ -198,11 +198,8 @@ void add_tightness(CLI::App& parent) {
   cmd->add_option("--agl-step", o->config.dense_agl_step_m, "Dense set: altitude spacing, m")->capture_default_str();
   cmd->add_option("--min-agl", o->config.dense_min_agl_m, "Dense set: lowest altitude, m AGL")->capture_default_str();
   cmd->add_option("--max-agl", o->config.dense_max_agl_m, "Dense set: highest altitude, m AGL")->capture_default_str();
-  cmd->add_option("--refine-starts", o->config.refine_starts, "Refinement: climbs from the best N candidates of P_t")
-      ->capture_default_str();
-  cmd->add_option("--refine-moves", o->config.refine_moves, "Refinement: moves per climb")->capture_default_str();
-  cmd->add_option("--refine-coarse", o->config.refine_coarse_steps,
-                  "Refinement: first move size of a climb, lattice steps (halved at each local maximum)")
+  cmd->add_option("--refine-budget", o->config.refine_max_candidates,
+                  "Refinement: the most dense candidates whose access links one step evaluates")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Per-step CSV (optional; written atomically)");
   cmd->footer("Prints a Markdown table: the share of steps where P_t falls short of the dense set, by how many users, "
@@ -212,10 +209,10 @@ void add_tightness(CLI::App& parent) {
     validate_tightness_config(o->config, s);  // before the terrain is loaded
     const auto world = open_relay_world(s, progress());
     const auto t0 = std::chrono::steady_clock::now();
-    const auto steps = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());
-    if (!o->out.empty()) write_file_atomic(o->out, tightness_csv(steps));
-    std::printf("%s", tightness_table(steps).c_str());
-    spdlog::info("csfub tightness: {} steps of {} episodes in {:.1f} s{}", steps.size(), o->episodes,
+    const TightnessRun run = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());
+    if (!o->out.empty()) write_file_atomic(o->out, tightness_csv(run.steps));
+    std::printf("%s", tightness_table(run).c_str());
+    spdlog::info("csfub tightness: {} steps of {} episodes in {:.1f} s{}", run.steps.size(), o->episodes,
                  seconds_since(t0), o->out.empty() ? std::string() : " -> " + o->out);
   });
 }

@@ -26,8 +26,9 @@ void validate_tightness_config(const TightnessConfig& c, const Scenario& s) {
     throw InputError("tightness: dense altitudes: expected finite min <= max");
   if (c.dense_min_agl_m < s.uav.min_agl_m || c.dense_max_agl_m > s.uav.max_agl_m)
     throw InputError("tightness: dense altitudes must lie within the UAV's range [uav.min_agl_m, uav.max_agl_m]");
-  if (c.refine_starts < 0 || c.refine_moves < 0 || c.refine_coarse_steps < 1)
-    throw InputError("tightness: refinement counts must be >= 0 and the coarse step >= 1");
+  if ((c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m > 31 + 1e-9)
+    throw InputError("tightness: at most 32 dense altitudes (raise the altitude step)");
+  if (c.refine_max_candidates < 0) throw InputError("tightness: the refinement budget must be >= 0 candidates");
   const double region_m = std::max(s.region.width_m, s.region.height_m);
   if (region_m / c.dense_spacing_m > 20000) throw InputError("tightness: dense spacing too fine for the region");
 }
@@ -40,43 +41,10 @@ std::vector<double> dense_levels(const TightnessConfig& c) {
   return out;
 }
 
-/// Score of a point for the climb, compared lexicographically: users served, then how
-/// close the best unserved user is to service (min(access - tau_a, backhaul - tau_b); +inf
-/// when all are served), then the served users' worst margin.
-struct Score {
-  int served = 0;
-  double next = -std::numeric_limits<double>::infinity();
-  double margin = -std::numeric_limits<double>::infinity();
-  bool operator>(const Score& o) const {
-    if (served != o.served) return served > o.served;
-    if (next != o.next) return next > o.next;
-    return margin > o.margin;
-  }
-};
-
-Score score_links(const RelayWorld& w, const LinkSnapshot& l) {
-  const Scenario& s = w.scenario();
-  const double bh = l.backhaul_rssi_dbm - s.link.tau_backhaul_dbm;
-  Score sc;
-  sc.served = l.served;
-  sc.margin = l.served > 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
-  bool unserved = false;
-  for (std::size_t u = 0; u < l.access_rssi_dbm.size(); ++u) {
-    const double m = std::min(l.access_rssi_dbm[u] - s.link.tau_access_dbm, bh);
-    if (l.served_mask >> u & 1) {
-      sc.margin = std::min(sc.margin, m);
-    } else {
-      sc.next = std::max(sc.next, m);
-      unserved = true;
-    }
-  }
-  if (!unserved) sc.next = std::numeric_limits<double>::infinity();
-  return sc;
-}
-
 }  // namespace
 
-DenseCsfub::DenseCsfub(const RelayWorld& world, const TightnessConfig& c) : world_(world), levels_(dense_levels(c)) {
+DenseLattice::DenseLattice(const RelayWorld& world, const TightnessConfig& c, Progress* progress)
+    : world_(world), levels_agl_m_(dense_levels(c)) {
   validate_tightness_config(c, world.scenario());
   const GridSpec& r = world.region();
   sites_grid_.west_m = r.west_m;
@@ -85,73 +53,70 @@ DenseCsfub::DenseCsfub(const RelayWorld& world, const TightnessConfig& c) : worl
   sites_grid_.cols = static_cast<int>(std::floor((r.east_m() - r.west_m) / c.dense_spacing_m + 1e-9));
   sites_grid_.rows = static_cast<int>(std::floor((r.north_m - r.south_m()) / c.dense_spacing_m + 1e-9));
   if (sites_grid_.cols < 1 || sites_grid_.rows < 1) throw InputError("tightness: dense spacing larger than the region");
-  sites_.reserve(sites_grid_.size());
-  for (int row = 0; row < sites_grid_.rows; ++row)
-    for (int col = 0; col < sites_grid_.cols; ++col) sites_.push_back(sites_grid_.itm_from_cell(col, row));
-  backhaul_.assign(size(), 0);
-  mask_.assign(size(), 0);
+  const std::size_t S = sites_grid_.size(), L = levels();
+  ground_m_.resize(S);
+  for (std::size_t s = 0; s < S; ++s) {
+    const Point2 p = site(s);
+    ground_m_[s] = world.terrain().surface_elevation_m(p.e_m, p.n_m);
+  }
+  backhaul_.assign(S, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  progress_begin(progress, "dense lattice backhaul", S);
+  parallel::for_range(tbb::blocked_range<std::size_t>(0, S, 16), [&](const tbb::blocked_range<std::size_t>& br) {
+    for (std::size_t s = br.begin(); s != br.end(); ++s) {
+      std::uint32_t bits = 0;
+      for (std::size_t l = 0; l < L; ++l)
+        if (world.backhaul_ok(world.backhaul_rssi_dbm(position(s, l)))) bits |= std::uint32_t{1} << l;
+      backhaul_[s] = bits;
+    }
+    progress_advance(progress, br.size());
+  });
+  progress_end(progress);
+  backhaul_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (std::uint32_t b : backhaul_) backhaul_count_ += static_cast<std::size_t>(std::popcount(b));
 }
+
+DenseCsfub::DenseCsfub(const DenseLattice& lattice) : lattice_(lattice), mask_(lattice.size(), 0) {}
 
 int DenseCsfub::evaluate(std::span<const Point3> users) {
   const std::size_t U = users.size();
   SKYRELAY_CHECK(U >= 1 && U <= 64, "1..64 users");
-  const std::size_t L = levels_.size();
-  // Candidates within range of some user, per user.
+  const RelayWorld& world = lattice_.world();
+  const GridSpec& sg = lattice_.sites_grid();
+  const std::size_t L = lattice_.levels();
+  // Candidates with backhaul within range of some user, per user.
   std::vector<std::uint32_t> cand;
   std::vector<std::uint8_t> cand_user;
-  std::vector<Point3> cand_pos;
-  std::vector<double> range(U);
+  std::vector<Segment> segs;
   for (std::size_t u = 0; u < U; ++u) {
-    range[u] = ground_access_range_m(world_, users[u]);
-    const CellWindow win = window_around(sites_grid_, users[u], range[u]);
+    const double range = ground_access_range_m(world, users[u]);
+    const CellWindow win = window_around(sg, users[u], range);
     for (int row = win.r0; row <= win.r1; ++row)
       for (int col = win.c0; col <= win.c1; ++col) {
-        const std::size_t site = sites_grid_.index(col, row);
+        const std::size_t s = sg.index(col, row);
+        const std::uint32_t bits = lattice_.backhaul_levels(s);
         for (std::size_t l = 0; l < L; ++l) {
-          const Point3 p = world_.above_surface(sites_[site].e_m, sites_[site].n_m, levels_[l]);
-          if (distance_3d_m(p, users[u]) > range[u]) continue;
-          cand.push_back(static_cast<std::uint32_t>(site * L + l));
+          if (!(bits >> l & 1)) continue;
+          const Point3 p = lattice_.position(s, l);
+          if (distance_3d_m(p, users[u]) > range) continue;
+          cand.push_back(static_cast<std::uint32_t>(s * L + l));
           cand_user.push_back(static_cast<std::uint8_t>(u));
-          cand_pos.push_back(p);
+          segs.push_back({p, users[u]});
         }
       }
   }
-  // Backhaul of the candidates not seen before (each candidate written by one task).
-  std::vector<std::uint32_t> unknown;
-  for (std::uint32_t i : cand)
-    if (backhaul_[i] == 0) {
-      backhaul_[i] = 3;  // queued
-      unknown.push_back(i);
-    }
-  parallel::for_range(tbb::blocked_range<std::size_t>(0, unknown.size(), 64), [&](const tbb::blocked_range<std::size_t>& br) {
-    for (std::size_t j = br.begin(); j != br.end(); ++j) {
-      const std::uint32_t i = unknown[j];
-      const Point2& site = sites_[i / L];
-      const Point3 p = world_.above_surface(site.e_m, site.n_m, levels_[i % L]);
-      backhaul_[i] = world_.backhaul_ok(world_.backhaul_rssi_dbm(p)) ? 1 : 2;
-    }
-  });
-  // Access links of the candidates with backhaul.
-  std::vector<Segment> segs;
-  std::vector<std::size_t> seg_of;
-  for (std::size_t j = 0; j < cand.size(); ++j)
-    if (backhaul_[cand[j]] == 1) {
-      segs.push_back({cand_pos[j], users[cand_user[j]]});
-      seg_of.push_back(j);
-    }
   std::vector<std::uint8_t> los(segs.size()), ok(segs.size());
-  world_.scene().visible_batch(segs, los);
-  const double tau_a = world_.scenario().link.tau_access_dbm;
+  world.scene().visible_batch(segs, los);
+  const double tau_a = world.scenario().link.tau_access_dbm;
   parallel::for_range(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
     for (std::size_t k = br.begin(); k != br.end(); ++k)
-      ok[k] = world_.access_links().evaluate_known_los(segs[k].a, segs[k].b, los[k] != 0, world_.access_budget()).rssi_dbm >= tau_a;
+      ok[k] = world.access_links().evaluate_known_los(segs[k].a, segs[k].b, los[k] != 0, world.access_budget()).rssi_dbm >= tau_a;
   });
   int best = 0;
   for (std::size_t k = 0; k < segs.size(); ++k) {
     if (!ok[k]) continue;
-    const std::size_t j = seg_of[k];
-    std::uint64_t& m = mask_[cand[j]];
-    m |= std::uint64_t{1} << cand_user[j];
+    std::uint64_t& m = mask_[cand[k]];
+    m |= std::uint64_t{1} << cand_user[k];
     best = std::max(best, std::popcount(m));
   }
   for (std::uint32_t i : cand) mask_[i] = 0;
@@ -159,99 +124,113 @@ int DenseCsfub::evaluate(std::span<const Point3> users) {
   return best;
 }
 
-RefineResult refine_csfub(const RelayWorld& world, const ExactCsfub& exact, const TightnessConfig& c,
-                          std::span<const Point3> users) {
-  const std::vector<Point3> all = exact.candidates(users);
-  // Rank P_t's candidates that can serve someone: grid candidates with backhaul (the
-  // bound's own flags) and per-step ones, within access range of some user.
-  const std::size_t G = exact.grid().size();
-  std::vector<double> range(users.size());
-  for (std::size_t u = 0; u < users.size(); ++u) range[u] = ground_access_range_m(world, users[u]);
-  std::vector<Point3> pt;
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    if (i < G && !exact.grid_backhaul_ok(i)) continue;
-    for (std::size_t u = 0; u < users.size(); ++u)
-      if (distance_3d_m(all[i], users[u]) <= range[u]) {
-        pt.push_back(all[i]);
-        break;
-      }
-  }
-  std::vector<Score> scores(pt.size());
-  parallel::for_each_index(std::size_t{0}, pt.size(), [&](std::size_t i) { scores[i] = score_links(world, evaluate_links(world, pt[i], users)); });
-  std::vector<std::size_t> order(pt.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(c.refine_starts), order.size());
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k), order.end(),
-                    [&](std::size_t a, std::size_t b) { return scores[a] > scores[b] || (!(scores[b] > scores[a]) && a < b); });
+RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c, std::span<const Point3> users,
+                          int n_star) {
+  const std::size_t U = users.size();
+  SKYRELAY_CHECK(U >= 1 && U <= 64, "1..64 users");
   RefineResult r;
-  for (const Score& s : scores) r.n = std::max(r.n, s.served);
-  const GridSpec& reg = world.region();
-  const double h = c.dense_spacing_m, dz = c.dense_agl_step_m;
-  const auto snap = [&](double v, double origin, double step) { return origin + (std::floor((v - origin) / step) + 0.5) * step; };
-  const double e_lo = reg.west_m + 0.5 * h, e_hi = reg.east_m() - 0.5 * h;
-  const double n_lo = reg.south_m() + 0.5 * h, n_hi = reg.north_m - 0.5 * h;
-  for (std::size_t s = 0; s < k; ++s) {
-    const Point3& p0 = pt[order[s]];
-    // Start on the dense lattice: the lattice site holding p0, the nearest dense level.
-    double e = std::clamp(snap(p0.e_m, reg.west_m, h), e_lo, e_hi);
-    double n = std::clamp(snap(p0.n_m, reg.south_m(), h), n_lo, n_hi);
-    const double agl0 = p0.z_m - world.terrain().surface_elevation_m(p0.e_m, p0.n_m);
-    double agl = std::clamp(c.dense_min_agl_m + std::round((agl0 - c.dense_min_agl_m) / dz) * dz, c.dense_min_agl_m,
-                            c.dense_max_agl_m);
-    Score cur = score_links(world, evaluate_links(world, world.above_surface(e, n, agl), users));
-    ++r.points;
-    r.n = std::max(r.n, cur.served);
-    // Coarse to fine: moves of `scale` lattice steps, halving the scale at each local maximum.
-    int scale = c.refine_coarse_steps;
-    for (int m = 0; m < c.refine_moves && scale >= 1; ++m) {
-      const double H = scale * h, Z = scale * dz;
-      const double moves[6][3] = {{H, 0, 0}, {-H, 0, 0}, {0, H, 0}, {0, -H, 0}, {0, 0, Z}, {0, 0, -Z}};
-      Score best = cur;
-      int best_m = -1;
-      Score sc[6];
-      std::uint8_t valid[6] = {0, 0, 0, 0, 0, 0};
-      parallel::for_each_index(std::size_t{0}, std::size_t{6}, [&](std::size_t j) {
-        const double ne = e + moves[j][0], nn = n + moves[j][1], na = agl + moves[j][2];
-        if (ne < e_lo - 1e-6 || ne > e_hi + 1e-6 || nn < n_lo - 1e-6 || nn > n_hi + 1e-6 ||
-            na < c.dense_min_agl_m - 1e-6 || na > c.dense_max_agl_m + 1e-6)
-          return;  // off the lattice
-        sc[j] = score_links(world, evaluate_links(world, world.above_surface(ne, nn, na), users));
-        valid[j] = 1;
-      });
-      for (int j = 0; j < 6; ++j) {
-        if (!valid[j]) continue;
-        ++r.points;
-        if (sc[j] > best) {
-          best = sc[j];
-          best_m = j;
+  r.n = n_star;
+  if (n_star >= static_cast<int>(U) || c.refine_max_candidates == 0) return r;
+  const RelayWorld& world = lattice.world();
+  const GridSpec& sg = lattice.sites_grid();
+  const std::size_t L = lattice.levels();
+  std::vector<double> range(U);
+  for (std::size_t u = 0; u < U; ++u) range[u] = ground_access_range_m(world, users[u]);
+
+  // Candidates that could serve n_star + 1 users: BackhaulOK, within range of that many.
+  struct Candidate {
+    Point3 p;
+    std::uint64_t in_range = 0;  ///< users within the range bound
+    double depth = 0.0;          ///< the (n_star + 1)-th smallest distance / range
+    std::size_t level = 0;
+  };
+  const int first_target = n_star + 1;
+  std::vector<Candidate> cands;
+  std::vector<double> ratio(U);
+  for (std::size_t u = 0; u < U; ++u) {
+    const CellWindow win = window_around(sg, users[u], range[u]);
+    for (int row = win.r0; row <= win.r1; ++row)
+      for (int col = win.c0; col <= win.c1; ++col) {
+        const std::size_t s = sg.index(col, row);
+        const std::uint32_t bits = lattice.backhaul_levels(s);
+        if (!bits) continue;
+        // Each site once: from the window of the first user whose range can hold it.
+        const Point2 q = lattice.site(s);
+        std::uint64_t near = 0;
+        for (std::size_t v = 0; v < U; ++v)
+          if (std::hypot(q.e_m - users[v].e_m, q.n_m - users[v].n_m) <= range[v]) near |= std::uint64_t{1} << v;
+        if (std::popcount(near) < first_target || std::countr_zero(near) != static_cast<int>(u)) continue;
+        for (std::size_t l = 0; l < L; ++l) {
+          if (!(bits >> l & 1)) continue;
+          Candidate k;
+          k.p = lattice.position(s, l);
+          k.level = l;
+          for (std::size_t v = 0; v < U; ++v) {
+            ratio[v] = distance_3d_m(k.p, users[v]) / range[v];
+            if (ratio[v] <= 1.0) k.in_range |= std::uint64_t{1} << v;
+          }
+          if (std::popcount(k.in_range) < first_target) continue;
+          std::nth_element(ratio.begin(), ratio.begin() + (first_target - 1), ratio.end());
+          k.depth = ratio[static_cast<std::size_t>(first_target - 1)];
+          cands.push_back(k);
         }
       }
-      if (best_m < 0) {  // a local maximum at this scale
-        scale /= 2;
-        continue;
-      }
-      e += moves[best_m][0];
-      n += moves[best_m][1];
-      agl += moves[best_m][2];
-      cur = best;
-      r.n = std::max(r.n, cur.served);
+  }
+  // Highest first (winners sit near the ceiling: docs/csfub.md), then deepest in range.
+  const std::size_t budget = std::min(cands.size(), static_cast<std::size_t>(c.refine_max_candidates));
+  const auto before = [](const Candidate& a, const Candidate& b) {
+    if (a.level != b.level) return a.level > b.level;
+    return a.depth < b.depth;
+  };
+  std::partial_sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(budget), cands.end(), before);
+  const double tau_a = world.scenario().link.tau_access_dbm;
+  std::vector<std::size_t> order(U);
+  for (std::size_t i = 0; i < budget && r.n < static_cast<int>(U); ++i) {
+    const Candidate& k = cands[i];
+    const int target = r.n + 1;
+    int left = std::popcount(k.in_range);
+    if (left < target) continue;
+    ++r.candidates;
+    // The users in range, farthest (relative to range) first: the likeliest to fail.
+    std::size_t n = 0;
+    for (std::size_t v = 0; v < U; ++v)
+      if (k.in_range >> v & 1) order[n++] = v;
+    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), [&](std::size_t a, std::size_t b) {
+      return distance_3d_m(k.p, users[a]) / range[a] > distance_3d_m(k.p, users[b]) / range[b];
+    });
+    int served = 0;
+    for (std::size_t j = 0; j < n && served + left >= target; ++j) {
+      --left;
+      ++r.links;
+      if (world.access_rssi_dbm(k.p, users[order[j]]) >= tau_a) ++served;
     }
+    r.n = std::max(r.n, served);
   }
   return r;
 }
 
-std::vector<TightnessStep> run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed,
-                                         int episodes, int every_steps, int steps, Progress* progress) {
+TightnessRun run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed, int episodes,
+                           int every_steps, int steps, Progress* progress) {
   if (episodes < 1) throw InputError("tightness: episodes must be >= 1");
   if (every_steps < 1) throw InputError("tightness: --every must be >= 1");
-  DenseCsfub dense(world, c);  // validates c
+  const DenseLattice lattice(world, c, progress);  // validates c
+  DenseCsfub dense(lattice);
   const ExactCsfub exact(world);
   using Clock = std::chrono::steady_clock;
   const auto secs = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
-  std::vector<TightnessStep> out;
+  TightnessRun run;
+  run.lattice_candidates = lattice.size();
+  run.lattice_backhaul_ok = lattice.backhaul_candidates();
+  run.lattice_backhaul_s = lattice.backhaul_seconds();
+  std::vector<UserTrajectories> trajectories;
+  std::size_t total = 0;
   for (int ep = 0; ep < episodes; ++ep) {
-    const UserTrajectories users =
-        generate_user_trajectories(world.scenario(), world.terrain(), first_seed + static_cast<std::uint64_t>(ep), steps);
+    trajectories.push_back(
+        generate_user_trajectories(world.scenario(), world.terrain(), first_seed + static_cast<std::uint64_t>(ep), steps));
+    total += static_cast<std::size_t>(trajectories.back().steps / every_steps + 1);
+  }
+  progress_begin(progress, "tightness steps", total);
+  for (const UserTrajectories& users : trajectories) {
     for (int t = 0; t <= users.steps; t += every_steps) {
       const auto now = users.step(t);
       TightnessStep st;
@@ -262,25 +241,30 @@ std::vector<TightnessStep> run_tightness(const RelayWorld& world, const Tightnes
       st.n_dense = std::max(st.n_star, dense.evaluate(now));
       st.dense_s = secs(t0);
       t0 = Clock::now();
-      st.n_refined = refine_csfub(world, exact, c, now).n;
+      const RefineResult ref = refine_csfub(lattice, c, now, st.n_star);
       st.refine_s = secs(t0);
+      st.n_refined = ref.n;
+      st.refine_links = ref.links;
       SKYRELAY_CHECK(st.n_refined >= st.n_star && st.n_refined <= st.n_dense,
                      "refined count between N* and N** (lattice points are dense candidates)");
-      out.push_back(st);
+      run.steps.push_back(st);
       progress_advance(progress, 1);
     }
   }
-  return out;
+  progress_end(progress);
+  return run;
 }
 
-std::string tightness_table(std::span<const TightnessStep> steps) {
-  std::size_t short_steps = 0, recovered = 0, improved = 0;
+std::string tightness_table(const TightnessRun& run) {
+  const std::span<const TightnessStep> steps = run.steps;
+  std::size_t short_steps = 0, recovered = 0, improved = 0, links = 0;
   std::array<std::size_t, 65> by{};
   double exact = 0, dense = 0, refine = 0;
   for (const TightnessStep& s : steps) {
     exact += s.exact_s;
     dense += s.dense_s;
     refine += s.refine_s;
+    links += s.refine_links;
     if (s.n_dense <= s.n_star) continue;
     ++short_steps;
     ++by[static_cast<std::size_t>(s.n_dense - s.n_star)];
@@ -300,16 +284,19 @@ std::string tightness_table(std::span<const TightnessStep> steps) {
                    pct(improved, static_cast<double>(short_steps)));
   o += fmt::format("| time per step: exact over P_t | {:.0f} us |\n", 1e6 * exact / n);
   o += fmt::format("| time per step: dense set | {:.0f} us ({:.1f}x exact) |\n", 1e6 * dense / n, exact > 0 ? dense / exact : 0.0);
-  o += fmt::format("| time per step: refinement | {:.0f} us ({:.2f}x exact) |\n", 1e6 * refine / n, exact > 0 ? refine / exact : 0.0);
+  o += fmt::format("| time per step: refinement | {:.0f} us ({:.2f}x exact; {:.1f} access links) |\n", 1e6 * refine / n,
+                   exact > 0 ? refine / exact : 0.0, static_cast<double>(links) / n);
+  o += fmt::format("| dense lattice: candidates, with backhaul | {}, {} |\n", run.lattice_candidates, run.lattice_backhaul_ok);
+  o += fmt::format("| dense lattice: backhaul, computed once | {:.2f} s |\n", run.lattice_backhaul_s);
   return o;
 }
 
 std::string tightness_csv(std::span<const TightnessStep> steps) {
-  std::string o = "step,n_star,n_dense,n_refined,exact_us,dense_us,refine_us\n";
+  std::string o = "step,n_star,n_dense,n_refined,exact_us,dense_us,refine_us,refine_links\n";
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const TightnessStep& s = steps[i];
-    o += fmt::format("{},{},{},{},{:.1f},{:.1f},{:.1f}\n", i, s.n_star, s.n_dense, s.n_refined, 1e6 * s.exact_s,
-                     1e6 * s.dense_s, 1e6 * s.refine_s);
+    o += fmt::format("{},{},{},{},{:.1f},{:.1f},{:.1f},{}\n", i, s.n_star, s.n_dense, s.n_refined, 1e6 * s.exact_s,
+                     1e6 * s.dense_s, 1e6 * s.refine_s, s.refine_links);
   }
   return o;
 }

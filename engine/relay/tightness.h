@@ -3,8 +3,8 @@
 // set P_t against N**(t) over a dense set: a lattice of sites every dense_spacing_m over
 // the region times altitudes every dense_agl_step_m, limited at each step to the
 // candidates within access range of some user that have backhaul. And an adaptive
-// refinement: a hill climb on that lattice from the best candidates of P_t, cheap enough
-// to run per step, whose share of the shortfall it recovers is measured.
+// refinement: a budgeted search of the same lattice for one more user than N*, cheap
+// enough to run per step, whose share of the shortfall it recovers is measured.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -26,58 +26,88 @@ struct TightnessConfig {
   double dense_min_agl_m = 30.0;
   /// Highest dense altitude above the surface, m.
   double dense_max_agl_m = 300.0;
-  /// Spacing of the dense altitudes, m.
+  /// Spacing of the dense altitudes, m (at most 32 altitudes).
   double dense_agl_step_m = 15.0;
-  /// Refinement: hill climbs start from this many of P_t's best candidates (by users
-  /// served, then margin).
-  int refine_starts = 2;
-  /// Refinement: moves of each hill climb (each evaluates 6 lattice neighbours: +-scale
-  /// spacings in E and N, +-scale altitude steps).
-  int refine_moves = 8;
-  /// Refinement: the first scale of a climb, in lattice steps; it halves at each local
-  /// maximum, down to 1 (coarse to fine).
-  int refine_coarse_steps = 4;
+  /// Refinement: the most lattice candidates whose access links one step evaluates.
+  int refine_max_candidates = 256;
 };
 
-/// Throws InputError unless spacings are > 0, altitudes ordered and within the UAV's
-/// range, and the refinement counts >= 0.
+/// Throws InputError unless spacings are > 0, altitudes ordered, within the UAV's range
+/// and at most 32, and the refinement budget >= 0.
 void validate_tightness_config(const TightnessConfig& c, const Scenario& s);
 
-/// N**(t) over the dense set. Backhaul of each dense candidate is computed once, when a
-/// step first needs it, and kept. Not thread-safe (its own loops run in parallel).
-class DenseCsfub {
+/// The dense lattice: sites every dense_spacing_m over the region (cell centres of that
+/// size) times altitudes every dense_agl_step_m, with BackhaulOK of every candidate,
+/// computed once at construction in parallel (backhaul does not depend on t, as for
+/// exact mode's grid). Read-only afterwards, so thread-safe.
+class DenseLattice {
  public:
-  DenseCsfub(const RelayWorld& world, const TightnessConfig& c);
-  /// N** for users at these positions (m AMSL): the most users any dense candidate serves.
-  [[nodiscard]] int evaluate(std::span<const Point3> users);
-  /// Dense candidates (sites x levels).
-  [[nodiscard]] std::size_t size() const { return sites_.size() * levels_.size(); }
-  /// Access links the last evaluate() computed.
-  [[nodiscard]] std::size_t last_links() const { return last_links_; }
+  DenseLattice(const RelayWorld& world, const TightnessConfig& c, Progress* progress = nullptr);
+  [[nodiscard]] const RelayWorld& world() const { return world_; }
+  [[nodiscard]] const GridSpec& sites_grid() const { return sites_grid_; }
+  [[nodiscard]] std::size_t sites() const { return ground_m_.size(); }
+  [[nodiscard]] std::size_t levels() const { return levels_agl_m_.size(); }
+  /// Candidates (sites x levels).
+  [[nodiscard]] std::size_t size() const { return sites() * levels(); }
+  [[nodiscard]] double level_agl_m(std::size_t level) const { return levels_agl_m_[level]; }
+  /// Site position (the centre of its lattice cell), m in the terrain CRS.
+  [[nodiscard]] Point2 site(std::size_t s) const {
+    const auto cols = static_cast<std::size_t>(sites_grid_.cols);
+    return sites_grid_.itm_from_cell(static_cast<int>(s % cols), static_cast<int>(s / cols));
+  }
+  /// Candidate position, m AMSL (world.above_surface of the site at that level).
+  [[nodiscard]] Point3 position(std::size_t s, std::size_t level) const {
+    const Point2 p = site(s);
+    return {p.e_m, p.n_m, ground_m_[s] + levels_agl_m_[level]};
+  }
+  /// Bit l set: BackhaulOK at level l of site s.
+  [[nodiscard]] std::uint32_t backhaul_levels(std::size_t s) const { return backhaul_[s]; }
+  /// Candidates with BackhaulOK.
+  [[nodiscard]] std::size_t backhaul_candidates() const { return backhaul_count_; }
+  /// Wall time of the backhaul computation, s.
+  [[nodiscard]] double backhaul_seconds() const { return backhaul_s_; }
 
  private:
   const RelayWorld& world_;
   GridSpec sites_grid_;
-  std::vector<Point2> sites_;
-  std::vector<double> levels_;
-  std::vector<std::uint8_t> backhaul_;  ///< per candidate: 0 unknown, 1 ok, 2 not
-  std::vector<std::uint64_t> mask_;     ///< per candidate, reset after each step
+  std::vector<double> levels_agl_m_;
+  std::vector<double> ground_m_;        ///< surface elevation per site, m AMSL
+  std::vector<std::uint32_t> backhaul_;  ///< per site, bit per level
+  std::size_t backhaul_count_ = 0;
+  double backhaul_s_ = 0.0;
+};
+
+/// N** over the dense lattice. Not thread-safe (its own loops run in parallel).
+class DenseCsfub {
+ public:
+  explicit DenseCsfub(const DenseLattice& lattice);
+  /// N** for users at these positions (m AMSL): the most users any dense candidate serves.
+  [[nodiscard]] int evaluate(std::span<const Point3> users);
+  /// Access links the last evaluate() computed.
+  [[nodiscard]] std::size_t last_links() const { return last_links_; }
+
+ private:
+  const DenseLattice& lattice_;
+  std::vector<std::uint64_t> mask_;  ///< per candidate, reset after each step
   std::size_t last_links_ = 0;
 };
 
 /// The adaptive refinement of one step.
 struct RefineResult {
-  int n = 0;              ///< most users served by P_t or a point the climbs visited
-  std::size_t points = 0; ///< lattice points evaluated by the climbs
+  int n = 0;              ///< n_star, or more: the most users a lattice candidate it tried serves
+  std::size_t candidates = 0;  ///< lattice candidates whose links it evaluated
+  std::size_t links = 0;  ///< access links it evaluated
 };
 
-/// Refines P_t for these users: ranks P_t's candidates that can serve someone (backhaul
-/// OK, within access range of some user) by users served, then how close the best
-/// unserved user is to service (min(access - tau_a, backhaul - tau_b)), then the served
-/// users' worst margin; then climbs from the best c.refine_starts of them over the dense
-/// lattice by the same score (a move never loses a served user unless it gains another).
-RefineResult refine_csfub(const RelayWorld& world, const ExactCsfub& exact, const TightnessConfig& c,
-                          std::span<const Point3> users);
+/// Refines N* = n_star for these users on the lattice: it looks for a candidate that serves
+/// n_star + 1 users, then n_star + 2, ... Only candidates with BackhaulOK that lie within
+/// the exact access range bound of at least that many users can, so it gathers those
+/// (from each user's range window), tries them highest altitude first (then the one
+/// deepest inside the users' ranges), each user's link hardest first and a candidate
+/// dropped as soon as it cannot reach the count, at most c.refine_max_candidates of them.
+/// Its candidates are dense candidates, so n_star <= n <= N**.
+RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c, std::span<const Point3> users,
+                          int n_star);
 
 /// One step of the tightness study.
 struct TightnessStep {
@@ -85,20 +115,30 @@ struct TightnessStep {
   int n_dense = 0;    ///< N** over the dense set and P_t (so >= n_star)
   int n_refined = 0;  ///< refine_csfub (>= n_star, <= n_dense)
   double exact_s = 0, dense_s = 0, refine_s = 0;
+  std::size_t refine_links = 0;  ///< access links the refinement evaluated
+};
+
+/// A study: its steps, and the one-off lattice backhaul it needed.
+struct TightnessRun {
+  std::vector<TightnessStep> steps;
+  std::size_t lattice_candidates = 0;
+  std::size_t lattice_backhaul_ok = 0;
+  double lattice_backhaul_s = 0.0;
 };
 
 /// The study: episodes with user seeds first_seed.. (users only: the bound does not depend
 /// on the UAV), every `every_steps`-th step from t = 0, each step timed: exact mode, the
-/// dense set, the refinement.
-std::vector<TightnessStep> run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed,
-                                         int episodes, int every_steps, int steps = -1, Progress* progress = nullptr);
+/// dense set, the refinement (which starts from exact mode's N*; its time excludes it).
+TightnessRun run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed, int episodes,
+                           int every_steps, int steps = -1, Progress* progress = nullptr);
 
 /// The study's summary as a Markdown table (how often P_t falls short of N**, by how
-/// many users, what the refinement recovers, and the time per step of each mode).
-std::string tightness_table(std::span<const TightnessStep> steps);
+/// many users, what the refinement recovers, the time per step of each mode, and the
+/// lattice's one-off backhaul).
+std::string tightness_table(const TightnessRun& run);
 
-/// One CSV row per step: episode-independent fields n_star, n_dense, n_refined and the
-/// three times in microseconds, with a header.
+/// One CSV row per step: n_star, n_dense, n_refined, the three times in microseconds and
+/// the refinement's access links, with a header.
 std::string tightness_csv(std::span<const TightnessStep> steps);
 
 }  // namespace skyrelay

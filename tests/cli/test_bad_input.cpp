@@ -169,6 +169,8 @@ const BadInput kCases[] = {
   {"CsfubCacheNotACache", "csfub run --scenario {dir}/ok.toml --cache {dir}/flat.tif --steps 5 --out {dir}/run.csv", 2, "flat\\.tif", {"run.csv"}},
   {"CsfubCacheForeignScenario", "csfub run --scenario {dir}/other.toml --cache {dir}/ok.csfub --steps 5 --out {dir}/run.csv", 2, "ok\\.csfub.*(scenario|match)", {"run.csv"}, true},
   {"CsfubStepsBeyondEpisode", "csfub run --scenario {dir}/ok.toml --steps 100000 --out {dir}/run.csv", 2, "steps", {"run.csv"}},
+  {"TightnessBadBudget", "csfub tightness --scenario {dir}/ok.toml --refine-budget -1 --out {dir}/t.csv", 2, "refinement budget", {"t.csv"}},
+  {"TightnessTooManyAltitudes", "csfub tightness --scenario {dir}/ok.toml --agl-step 5 --out {dir}/t.csv", 2, "at most 32 dense altitudes", {"t.csv"}},
 };
 // clang-format on
 

@@ -1,5 +1,7 @@
 // The tightness study: the dense set against a brute force over every dense candidate,
-// the dense set at P_t's own lattice against exact mode, and the refinement's bounds.
+// the dense set at P_t's own lattice against exact mode, the lattice's backhaul against
+// the world's links, and the refinement: between the two bounds, and equal to the dense
+// set without a budget limit.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -29,7 +31,8 @@ TEST(Tightness, DenseSetEqualsABruteForceOverEveryDenseCandidate) {
   c.dense_min_agl_m = 30.0;
   c.dense_max_agl_m = 300.0;
   c.dense_agl_step_m = 45.0;
-  DenseCsfub dense(*w, c);
+  const DenseLattice lattice(*w, c);
+  DenseCsfub dense(lattice);
   const GridSpec& r = w->region();
   const UserTrajectories users = generate_user_trajectories(w->scenario(), w->terrain(), 2, 40);
   int served_somewhere = 0;
@@ -56,7 +59,8 @@ TEST(Tightness, DenseSetOnPtsOwnLatticeEqualsExactMode) {
   c.dense_min_agl_m = 60.0;
   c.dense_max_agl_m = 180.0;
   c.dense_agl_step_m = 60.0;
-  DenseCsfub dense(*w, c);
+  const DenseLattice lattice(*w, c);
+  DenseCsfub dense(lattice);
   const ExactCsfub exact(*w);
   const UserTrajectories users = generate_user_trajectories(w->scenario(), w->terrain(), 5, 40);
   int total = 0;
@@ -73,16 +77,71 @@ TEST(Tightness, RefinementLiesBetweenTheBoundAndTheDenseSet) {
   TightnessConfig c;
   c.dense_spacing_m = 200.0;
   c.dense_agl_step_m = 30.0;
-  const auto steps = run_tightness(*w, c, 1, 2, 10, 40);
+  const TightnessRun run = run_tightness(*w, c, 1, 2, 10, 40);
+  const auto& steps = run.steps;
   ASSERT_EQ(steps.size(), 10u);  // t = 0, 10, ..., 40 in each of 2 episodes
   for (const auto& st : steps) {
     EXPECT_LE(st.n_star, st.n_refined);
     EXPECT_LE(st.n_refined, st.n_dense);
   }
-  const std::string table = tightness_table(steps);
+  const std::string table = tightness_table(run);
   EXPECT_NE(table.find("| steps evaluated | 10 |"), std::string::npos) << table;
   const std::string csv = tightness_csv(steps);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 11) << csv;
+}
+
+TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
+  // Every dense candidate that serves more than N* users has backhaul and lies within range
+  // of that many users, so an unlimited search finds N** exactly; a zero budget keeps N*.
+  const auto w = hill_world(24, 3);
+  TightnessConfig c;
+  c.dense_spacing_m = 200.0;
+  c.dense_agl_step_m = 30.0;
+  const DenseLattice lattice(*w, c);
+  DenseCsfub dense(lattice);
+  const ExactCsfub exact(*w);
+  TightnessConfig unlimited = c, none = c;
+  unlimited.refine_max_candidates = 1 << 30;
+  none.refine_max_candidates = 0;
+  int raised = 0, steps = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const UserTrajectories users = generate_user_trajectories(w->scenario(), w->terrain(), seed, 60);
+    for (int t = 0; t <= 60; t += 6, ++steps) {
+      const auto now = users.step(t);
+      const int n_star = exact.evaluate(now).n_star;
+      const int n_dense = std::max(n_star, dense.evaluate(now));
+      const RefineResult r = refine_csfub(lattice, unlimited, now, n_star);
+      EXPECT_EQ(r.n, n_dense) << "seed " << seed << " t " << t;
+      EXPECT_EQ(refine_csfub(lattice, none, now, n_star).n, n_star);
+      // Starting from nobody served, it finds N** too (it does not lean on P_t).
+      EXPECT_EQ(refine_csfub(lattice, unlimited, now, 0).n, std::max(0, dense.evaluate(now)));
+      raised += n_dense > n_star;
+    }
+  }
+  EXPECT_GT(raised, 0) << "the test needs steps where the dense set beats P_t";
+  RecordProperty("steps", steps);
+}
+
+TEST(Tightness, LatticeBackhaulMatchesTheWorldsOwnLinks) {
+  const auto w = hill_world(16, 4);
+  TightnessConfig c;
+  c.dense_spacing_m = 400.0;
+  c.dense_agl_step_m = 45.0;
+  const DenseLattice lattice(*w, c);
+  ASSERT_EQ(lattice.levels(), 7u);  // 30, 75, ..., 300
+  std::size_t ok = 0;
+  for (std::size_t s = 0; s < lattice.sites(); ++s)
+    for (std::size_t l = 0; l < lattice.levels(); ++l) {
+      const Point2 q = lattice.site(s);
+      const Point3 p = w->above_surface(q.e_m, q.n_m, lattice.level_agl_m(l));
+      EXPECT_DOUBLE_EQ(lattice.position(s, l).z_m, p.z_m);
+      const bool bh = w->backhaul_ok(w->backhaul_rssi_dbm(p));
+      EXPECT_EQ((lattice.backhaul_levels(s) >> l & 1) != 0, bh) << s << " " << l;
+      ok += bh;
+    }
+  EXPECT_EQ(lattice.backhaul_candidates(), ok);
+  EXPECT_GT(ok, 0u);
+  EXPECT_LT(ok, lattice.size());
 }
 
 TEST(Tightness, RejectsBadSettings) {
@@ -90,13 +149,19 @@ TEST(Tightness, RejectsBadSettings) {
   const auto w = hill_world(16, 4, &s);
   TightnessConfig c;
   c.dense_spacing_m = 0;
-  EXPECT_THROW(DenseCsfub(*w, c), InputError);
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
   c = {};
   c.dense_max_agl_m = s.uav.max_agl_m + 10;
-  EXPECT_THROW(DenseCsfub(*w, c), InputError);
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
   c = {};
   c.dense_agl_step_m = std::nan("");
-  EXPECT_THROW(DenseCsfub(*w, c), InputError);
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
+  c = {};
+  c.dense_agl_step_m = 5.0;  // 55 altitudes: more than a site's 32-bit backhaul mask
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
+  c = {};
+  c.refine_max_candidates = -1;
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
   EXPECT_THROW(run_tightness(*w, {}, 1, 0, 1), InputError);
 }
 
