@@ -24,13 +24,20 @@ std::unique_ptr<RelayWorld> hill_world(int cells, std::uint64_t seed, Scenario* 
   return std::make_unique<RelayWorld>(s, std::move(t));
 }
 
+/// A dense lattice coarser than the default (sites every spacing_m, altitudes every
+/// agl_step_m from min_agl_m to max_agl_m), for small synthetic worlds.
+TightnessConfig lattice_config(double spacing_m, double agl_step_m, double min_agl_m = 30.0, double max_agl_m = 300.0) {
+  TightnessConfig c;
+  c.dense_spacing_m = spacing_m;
+  c.dense_agl_step_m = agl_step_m;
+  c.dense_min_agl_m = min_agl_m;
+  c.dense_max_agl_m = max_agl_m;
+  return c;
+}
+
 TEST(Tightness, DenseSetEqualsABruteForceOverEveryDenseCandidate) {
   const auto w = hill_world(16, 4);  // a 12 x 12-cell region, 4.8 km
-  TightnessConfig c;
-  c.dense_spacing_m = 400.0;
-  c.dense_min_agl_m = 30.0;
-  c.dense_max_agl_m = 300.0;
-  c.dense_agl_step_m = 45.0;
+  const TightnessConfig c = lattice_config(400.0, 45.0);
   const DenseLattice lattice(*w, c);
   DenseCsfub dense(lattice);
   const GridSpec& r = w->region();
@@ -54,12 +61,7 @@ TEST(Tightness, DenseSetEqualsABruteForceOverEveryDenseCandidate) {
 TEST(Tightness, DenseSetOnPtsOwnLatticeEqualsExactMode) {
   Scenario s;
   const auto w = hill_world(24, 3, &s);
-  TightnessConfig c;
-  c.dense_spacing_m = s.candidates.spacing_m;
-  c.dense_min_agl_m = 60.0;
-  c.dense_max_agl_m = 180.0;
-  c.dense_agl_step_m = 60.0;
-  const DenseLattice lattice(*w, c);
+  const DenseLattice lattice(*w, lattice_config(s.candidates.spacing_m, 60.0, 60.0, 180.0));
   DenseCsfub dense(lattice);
   const ExactCsfub exact(*w);
   const UserTrajectories users = generate_user_trajectories(w->scenario(), w->terrain(), 5, 40);
@@ -74,10 +76,7 @@ TEST(Tightness, DenseSetOnPtsOwnLatticeEqualsExactMode) {
 
 TEST(Tightness, RefinementLiesBetweenTheBoundAndTheDenseSet) {
   const auto w = hill_world(24, 3);
-  TightnessConfig c;
-  c.dense_spacing_m = 200.0;
-  c.dense_agl_step_m = 30.0;
-  const TightnessRun run = run_tightness(*w, c, 1, 2, 10, 40);
+  const TightnessRun run = run_tightness(*w, lattice_config(200.0, 30.0), 1, 2, 10, 40);
   const auto& steps = run.steps;
   ASSERT_EQ(steps.size(), 10u);  // t = 0, 10, ..., 40 in each of 2 episodes
   for (const auto& st : steps) {
@@ -94,9 +93,7 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
   // Every dense candidate that serves more than N* users has backhaul and lies within range
   // of that many users, so an unlimited search finds N** exactly; a zero budget keeps N*.
   const auto w = hill_world(24, 3);
-  TightnessConfig c;
-  c.dense_spacing_m = 200.0;
-  c.dense_agl_step_m = 30.0;
+  const TightnessConfig c = lattice_config(200.0, 30.0);
   const DenseLattice lattice(*w, c);
   DenseCsfub dense(lattice);
   const ExactCsfub exact(*w);
@@ -124,10 +121,7 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
 
 TEST(Tightness, LatticeBackhaulMatchesTheWorldsOwnLinks) {
   const auto w = hill_world(16, 4);
-  TightnessConfig c;
-  c.dense_spacing_m = 400.0;
-  c.dense_agl_step_m = 45.0;
-  const DenseLattice lattice(*w, c);
+  const DenseLattice lattice(*w, lattice_config(400.0, 45.0));
   ASSERT_EQ(lattice.levels(), 7u);  // 30, 75, ..., 300
   std::size_t ok = 0;
   for (std::size_t s = 0; s < lattice.sites(); ++s)
