@@ -55,8 +55,8 @@ void BM_CoverageLosOnly(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(static_cast<double>(cells), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_CoverageRssi(benchmark::State& state, ObstructionModel model) {
-  const LinkEvaluator links(bench_scene(), LinkModel{.model = model});
+void BM_CoverageRssi(benchmark::State& state, ObstructionModel model, bool diffraction_on_los) {
+  const LinkEvaluator links(bench_scene(), LinkModel{.model = model, .diffraction_on_los = diffraction_on_los});
   const CoverageOptions o = bench_options(static_cast<double>(state.range(0)));
   std::size_t cells = 0, blocked = 0;
   for (auto _ : state) {
@@ -70,11 +70,14 @@ void BM_CoverageRssi(benchmark::State& state, ObstructionModel model) {
 }
 
 BENCHMARK(BM_CoverageLosOnly)->Arg(30)->Arg(60)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_CoverageRssi, knife_edge, ObstructionModel::kKnifeEdge)
+BENCHMARK_CAPTURE(BM_CoverageRssi, knife_edge, ObstructionModel::kKnifeEdge, true)
     ->Arg(30)->Arg(60)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_CoverageRssi, deygout, ObstructionModel::kDeygout)
+// The exact profile alone: LOS paths get no J(nu), so only NLOS cells need a profile.
+BENCHMARK_CAPTURE(BM_CoverageRssi, knife_edge_los_paths_0db, ObstructionModel::kKnifeEdge, false)
+    ->Arg(30)->Arg(60)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CoverageRssi, deygout, ObstructionModel::kDeygout, true)
     ->Arg(30)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_CoverageRssi, constant, ObstructionModel::kConstant)
+BENCHMARK_CAPTURE(BM_CoverageRssi, constant, ObstructionModel::kConstant, true)
     ->Arg(30)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
