@@ -192,7 +192,7 @@ void add_tightness(CLI::App& parent) {
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name")->capture_default_str();
   cmd->add_option("--episodes", o->episodes, "Episodes (user seeds --seed, --seed + 1, ...)")->capture_default_str();
   cmd->add_option("--seed", o->first_seed, "Seed of the first episode")->capture_default_str();
-  cmd->add_option("--every", o->every, "Evaluate every N-th step (the dense set costs seconds per step)")->capture_default_str();
+  cmd->add_option("--every", o->every, "Evaluate every N-th step (the dense set costs 10-60 ms a step)")->capture_default_str();
   cmd->add_option("--steps", o->steps, "Steps per episode (-1: the scenario's)")->capture_default_str();
   cmd->add_option("--spacing", o->config.dense_spacing_m, "Dense set: site spacing, m")->capture_default_str();
   cmd->add_option("--agl-step", o->config.dense_agl_step_m, "Dense set: altitude spacing, m")->capture_default_str();
