@@ -57,7 +57,7 @@ if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
   tsan_suite core 'Parallel*'
   tsan_suite raycast
   tsan_suite coverage
-  tsan_suite relay '-Tightness.DenseSetEqualsABruteForce*:Tightness.RefinementWithoutABudgetLimit*'  # serial comparisons: no parallel loop of their own to check
+  tsan_suite relay '-Tightness.DenseSetEqualsABruteForce*:Tightness.RefinementWithoutABudgetLimit*'  # serial reference loops; the parallel lattice and dense set run under TSan in the other Tightness tests
   tsan_suite cli 'Determinism*'  # runs the TSan-built CLI with --threads 1 and 2
 fi
 

@@ -29,13 +29,19 @@ void validate_tightness_config(const TightnessConfig& c, const Scenario& s) {
   if ((c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m > 31 + 1e-9)
     throw InputError("tightness: at most 32 dense altitudes (raise the altitude step)");
   if (c.refine_max_candidates < 0) throw InputError("tightness: the refinement budget must be >= 0 candidates");
-  const double region_m = std::max(s.region.width_m, s.region.height_m);
-  if (region_m / c.dense_spacing_m > 20000) throw InputError("tightness: dense spacing too fine for the region");
+  const double sites = std::floor(s.region.width_m / c.dense_spacing_m + 1e-9) *
+                       std::floor(s.region.height_m / c.dense_spacing_m + 1e-9);
+  const double levels = std::floor((c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m + 1e-9) + 1;
+  if (sites * levels > kMaxDenseCandidates)
+    throw InputError(fmt::format("tightness: the dense lattice would hold {:.3g} candidates (at most {}): raise --spacing "
+                                 "or --agl-step", sites * levels, kMaxDenseCandidates));
 }
 
 namespace {
 
-std::vector<double> dense_levels(const TightnessConfig& c) {
+/// The dense altitudes, after validate_tightness_config (which bounds their number).
+std::vector<double> validated_levels(const TightnessConfig& c, const Scenario& s) {
+  validate_tightness_config(c, s);
   std::vector<double> out;
   for (double a = c.dense_min_agl_m; a <= c.dense_max_agl_m + 1e-9; a += c.dense_agl_step_m) out.push_back(a);
   return out;
@@ -44,8 +50,7 @@ std::vector<double> dense_levels(const TightnessConfig& c) {
 }  // namespace
 
 DenseLattice::DenseLattice(const RelayWorld& world, const TightnessConfig& c, Progress* progress)
-    : world_(world), levels_agl_m_(dense_levels(c)) {
-  validate_tightness_config(c, world.scenario());
+    : world_(world), levels_agl_m_(validated_levels(c, world.scenario())) {
   const GridSpec& r = world.region();
   sites_grid_.west_m = r.west_m;
   sites_grid_.north_m = r.north_m;
@@ -128,6 +133,7 @@ RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c,
                           int n_star) {
   const std::size_t U = users.size();
   SKYRELAY_CHECK(U >= 1 && U <= 64, "1..64 users");
+  SKYRELAY_CHECK(n_star >= 0 && n_star <= static_cast<int>(U), "N* between 0 and the number of users");
   RefineResult r;
   r.n = n_star;
   if (n_star >= static_cast<int>(U) || c.refine_max_candidates == 0) return r;
@@ -189,7 +195,7 @@ RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c,
     const Candidate& k = cands[i];
     const int target = r.n + 1;
     int left = std::popcount(k.in_range);
-    if (left < target) continue;
+    if (left < target) continue;  // cannot beat the count found so far
     ++r.candidates;
     // The users in range, farthest (relative to range) first: the likeliest to fail.
     std::size_t n = 0;

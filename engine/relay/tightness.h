@@ -32,8 +32,11 @@ struct TightnessConfig {
   int refine_max_candidates = 256;
 };
 
+/// Most candidates a dense lattice may hold (its per-step masks take 8 bytes each).
+inline constexpr double kMaxDenseCandidates = 5e7;
+
 /// Throws InputError unless spacings are > 0, altitudes ordered, within the UAV's range
-/// and at most 32, and the refinement budget >= 0.
+/// and at most 32, the lattice at most kMaxDenseCandidates, and the refinement budget >= 0.
 void validate_tightness_config(const TightnessConfig& c, const Scenario& s);
 
 /// The dense lattice: sites every dense_spacing_m over the region (cell centres of that
@@ -101,11 +104,12 @@ struct RefineResult {
 
 /// Refines N* = n_star for these users on the lattice: it looks for a candidate that serves
 /// n_star + 1 users, then n_star + 2, ... Only candidates with BackhaulOK that lie within
-/// the exact access range bound of at least that many users can, so it gathers those
-/// (from each user's range window), tries them highest altitude first (then the one
-/// deepest inside the users' ranges), each user's link hardest first and a candidate
-/// dropped as soon as it cannot reach the count, at most c.refine_max_candidates of them.
-/// Its candidates are dense candidates, so n_star <= n <= N**.
+/// the exact access range bound of at least n_star + 1 users can, so it gathers all of
+/// those (from each user's range window), orders them highest lattice level (AGL) first,
+/// then deepest inside the users' ranges, and tries the first c.refine_max_candidates of
+/// that order: each candidate's users farthest relative to their range first (the likeliest
+/// to fail), dropped as soon as it cannot beat the count found so far. Its candidates are
+/// dense candidates, so n_star <= n <= N**; without a budget limit n = max(n_star, N**).
 RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c, std::span<const Point3> users,
                           int n_star);
 

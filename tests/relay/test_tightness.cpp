@@ -97,9 +97,10 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
   const DenseLattice lattice(*w, c);
   DenseCsfub dense(lattice);
   const ExactCsfub exact(*w);
-  TightnessConfig unlimited = c, none = c;
+  TightnessConfig unlimited = c, none = c, one = c;
   unlimited.refine_max_candidates = 1 << 30;
   none.refine_max_candidates = 0;
+  one.refine_max_candidates = 1;
   int raised = 0, steps = 0;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const UserTrajectories users = generate_user_trajectories(w->scenario(), w->terrain(), seed, 60);
@@ -110,6 +111,11 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
       const RefineResult r = refine_csfub(lattice, unlimited, now, n_star);
       EXPECT_EQ(r.n, n_dense) << "seed " << seed << " t " << t;
       EXPECT_EQ(refine_csfub(lattice, none, now, n_star).n, n_star);
+      const RefineResult r1 = refine_csfub(lattice, one, now, n_star);
+      EXPECT_LE(r1.candidates, 1u);
+      EXPECT_LE(r1.links, now.size());
+      EXPECT_GE(r1.n, n_star);
+      EXPECT_LE(r1.n, n_dense);
       // Starting from nobody served, it finds N** too (it does not lean on P_t).
       EXPECT_EQ(refine_csfub(lattice, unlimited, now, 0).n, std::max(0, dense.evaluate(now)));
       raised += n_dense > n_star;
@@ -155,6 +161,14 @@ TEST(Tightness, RejectsBadSettings) {
   EXPECT_THROW(DenseLattice(*w, c), InputError);
   c = {};
   c.refine_max_candidates = -1;
+  EXPECT_THROW(DenseLattice(*w, c), InputError);
+  for (double step : {0.0, -15.0, 1e-6}) {  // rejected before any altitude is listed
+    c = {};
+    c.dense_agl_step_m = step;
+    EXPECT_THROW(DenseLattice(*w, c), InputError) << step;
+  }
+  c = {};
+  c.dense_spacing_m = 0.5;  // 9,600 x 9,600 sites x 19 levels
   EXPECT_THROW(DenseLattice(*w, c), InputError);
   EXPECT_THROW(run_tightness(*w, {}, 1, 0, 1), InputError);
 }
