@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 #include <utility>
 
@@ -35,16 +36,18 @@
 
 #if defined(SKYRELAY_TSAN)
 #include <sanitizer/tsan_interface.h>
-// TSan's dynamic annotations: reads of this thread between Begin and End are not checked.
+// TSan's dynamic annotations: reads of this thread between Begin and End are not checked;
+// NewMemory forgets every access recorded in a range, as for freshly allocated memory.
 extern "C" void AnnotateIgnoreReadsBegin(const char* file, int line);
 extern "C" void AnnotateIgnoreReadsEnd(const char* file, int line);
+extern "C" void AnnotateNewMemory(const char* file, int line, const volatile void* mem, unsigned long size);
 #endif
 
 namespace skyrelay::parallel {
 
 /// The fork and join edges of one parallel region (see the file comment), at the
 /// addresses of its two members, so that regions, nested or concurrent, stay apart.
-/// Construct it on the calling thread, wrap the body with `task()`, then call `fork()`
+/// Construct it on the calling thread's stack (a local of the wrapper), wrap the body with `task()`, then call `fork()`
 /// just before the TBB call. Each task enters first (`enter()`) and keeps the returned
 /// `Leave` alive until it ends; the destructor, on the calling thread once the region has
 /// ended (or is unwinding), takes the join edge.
@@ -72,6 +75,7 @@ class RegionSync {
   ~RegionSync() {
 #if defined(SKYRELAY_TSAN)
     __tsan_acquire(&join_);
+    forget_dead_stack();
 #endif
   }
 
@@ -115,6 +119,25 @@ class RegionSync {
   }
 
  private:
+#if defined(SKYRELAY_TSAN)
+  /// Bytes of stack below a region's RegionSync that TBB's frames of the region can span
+  /// (its wait node sits a few hundred bytes down).
+  static constexpr unsigned long kDeadStackBytes = 16 * 1024;
+  /// TBB's last task of the region updates the region's wait node, on this thread's stack
+  /// in TBB's frames below this object, after its join edge, and this thread wakes inside
+  /// libtbb, where TSan sees no edge. Once the region has ended nothing touches those
+  /// bytes again, yet TSan would pair that update with this thread's next use of them (a
+  /// later region's body running at that depth). So the dead stack below this object
+  /// (this object lives in the caller's frame; everything below it is TBB's frames of the
+  /// ended region, or free) is made new memory: a region that has ended leaves no history
+  /// on the stack. Races on the heap, and between the bodies of a live region, are kept.
+  void forget_dead_stack() const {
+    const auto top = reinterpret_cast<std::uintptr_t>(this);
+    AnnotateNewMemory(__FILE__, __LINE__, reinterpret_cast<const volatile void*>(top - kDeadStackBytes),
+                      kDeadStackBytes);
+  }
+#endif
+
   char fork_ = 0;
   char join_ = 0;
 };
