@@ -20,7 +20,6 @@
 #include "core/parallel.h"
 #include "core/version.h"
 #include "relay/csfub.h"
-#include "dataset/float16.h"
 #include "dataset/hdf5_file.h"
 #include "relay/mobility.h"
 #include "relay/random.h"
@@ -129,12 +128,7 @@ EpisodeRows run_episode(const EpisodeInputs& in, long long k, int steps) {
   for (int t = 0; t < steps; ++t) {
     const std::size_t i = static_cast<std::size_t>(t);
     t0 = Clock::now();
-    in.builder.build(sim.uav(), sim.users_now(), links, last_action, obs);
-    std::uint16_t* row = ep.observations.data() + i * dim;
-    for (std::size_t j = 0; j < dim; ++j) {
-      row[j] = half_from_float(obs[j]);
-      obs[j] = float_from_half(row[j]);
-    }
+    in.builder.build_stored(sim.uav(), sim.users_now(), links, last_action, obs, ep.observations.data() + i * dim);
     ep.timings.observation_s += since(t0);
 
     ep.uav_pos[3 * i] = links.uav.e_m;

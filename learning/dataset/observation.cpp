@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "core/atomic_file.h"
+#include "dataset/float16.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/provenance.h"
@@ -399,6 +400,16 @@ ObservationBuilder::ObservationBuilder(const RelayWorld& world, const Observatio
       SKYRELAY_CHECK(tc.has_value(), "region cell inside the terrain");
       landcover_db_[g.index(col, r)] = static_cast<float>(loss.loss_for(t.landcover[t.grid.index(tc->col, tc->row)]));
     }
+}
+
+void ObservationBuilder::build_stored(const UavState& uav, std::span<const Point3> users, const LinkSnapshot& links,
+                                      int last_action, std::span<float> out, std::uint16_t* half) const {
+  build(uav, users, links, last_action, out);
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    const std::uint16_t h = half_from_float(out[j]);
+    if (half) half[j] = h;
+    out[j] = float_from_half(h);
+  }
 }
 
 void ObservationBuilder::build(const UavState& uav, std::span<const Point3> users, const LinkSnapshot& links,

@@ -137,6 +137,11 @@ class ObservationBuilder {
   /// action `last_action` (kHoverAction at t = 0).
   void build(const UavState& uav, std::span<const Point3> users, const LinkSnapshot& links, int last_action,
              std::span<float> out) const;
+  /// build(), then every value rounded to float16 as the dataset stores it: what a policy
+  /// sees, when the dataset is made and when a policy is evaluated. The float16 bits also
+  /// go to `half` (layout().dim values) when it is not null.
+  void build_stored(const UavState& uav, std::span<const Point3> users, const LinkSnapshot& links, int last_action,
+                    std::span<float> out, std::uint16_t* half = nullptr) const;
 
  private:
   const RelayWorld& world_;

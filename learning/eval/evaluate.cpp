@@ -6,7 +6,6 @@
 #include <unordered_set>
 
 #include "core/error.h"
-#include "dataset/float16.h"
 #include "relay/mobility.h"
 #include "relay/random.h"
 #include "relay/simulator.h"
@@ -84,8 +83,7 @@ std::vector<EvalEpisode> evaluate_policy(const EvalWorld& w, dataset::Policy& po
     tr.n_star.reserve(static_cast<std::size_t>(T));
     int last_action = kHoverAction;
     for (int t = 0; t < T; ++t) {
-      w.builder->build(sim.uav(), sim.users_now(), links, last_action, obs);
-      for (float& v : obs) v = dataset::float_from_half(dataset::half_from_float(v));
+      w.builder->build_stored(sim.uav(), sim.users_now(), links, last_action, obs);
       const int a = policy.act(obs, dataset::PolicyState{world, sim, links, bound, last_action});
       if (a < 0 || a >= kActionCount)
         throw RunError(std::string(policy.name()) + " returned action " + std::to_string(a) + " (expected 0..26)");
