@@ -47,10 +47,10 @@ namespace skyrelay::parallel {
 
 /// The fork and join edges of one parallel region (see the file comment), at the
 /// addresses of its two members, so that regions, nested or concurrent, stay apart.
-/// Construct it on the calling thread's stack (a local of the wrapper), wrap the body with `task()`, then call `fork()`
-/// just before the TBB call. Each task enters first (`enter()`) and keeps the returned
-/// `Leave` alive until it ends; the destructor, on the calling thread once the region has
-/// ended (or is unwinding), takes the join edge.
+/// Construct it on the calling thread's stack (a local of the wrapper), wrap the body
+/// with `task()`, then call `fork()` just before the TBB call. Each task enters first
+/// (`enter()`) and keeps the returned `Leave` alive until it ends; the destructor, on the
+/// calling thread once the region has ended (or is unwinding), takes the join edge.
 class RegionSync {
  public:
   class Leave {

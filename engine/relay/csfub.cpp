@@ -200,16 +200,8 @@ CsfubResult ExactCsfub::evaluate(std::span<const Point3> users) const {
       seg_user.push_back(static_cast<std::uint8_t>(u));
     }
   }
-  std::vector<std::uint8_t> los(segs.size());
-  world_.scene().visible_batch(segs, los);
-  const double tau_a = s.link.tau_access_dbm;
   std::vector<std::uint8_t> ok(segs.size());
-  parallel::for_range(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
-    for (std::size_t j = br.begin(); j != br.end(); ++j)
-      ok[j] = world_.access_links()
-                  .evaluate_known_los(segs[j].a, segs[j].b, los[j] != 0, world_.access_budget())
-                  .rssi_dbm >= tau_a;
-  });
+  world_.access_ok_batch(segs, ok);
   for (std::size_t j = 0; j < segs.size(); ++j)
     if (ok[j]) mask[seg_cand[j]] |= std::uint64_t{1} << seg_user[j];
 

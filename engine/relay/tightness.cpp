@@ -26,12 +26,12 @@ void validate_tightness_config(const TightnessConfig& c, const Scenario& s) {
     throw InputError("tightness: dense altitudes: expected finite min <= max");
   if (c.dense_min_agl_m < s.uav.min_agl_m || c.dense_max_agl_m > s.uav.max_agl_m)
     throw InputError("tightness: dense altitudes must lie within the UAV's range [uav.min_agl_m, uav.max_agl_m]");
-  if ((c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m > 31 + 1e-9)
-    throw InputError("tightness: at most 32 dense altitudes (raise the altitude step)");
+  const double level_steps = (c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m;
+  if (level_steps > 31 + 1e-9) throw InputError("tightness: at most 32 dense altitudes (raise the altitude step)");
+  const double levels = std::floor(level_steps + 1e-9) + 1;
   if (c.refine_max_candidates < 0) throw InputError("tightness: the refinement budget must be >= 0 candidates");
   const double sites = std::floor(s.region.width_m / c.dense_spacing_m + 1e-9) *
                        std::floor(s.region.height_m / c.dense_spacing_m + 1e-9);
-  const double levels = std::floor((c.dense_max_agl_m - c.dense_min_agl_m) / c.dense_agl_step_m + 1e-9) + 1;
   if (sites * levels > kMaxDenseCandidates)
     throw InputError(fmt::format("tightness: the dense lattice would hold {:.3g} candidates (at most {}): raise --spacing "
                                  "or --agl-step", sites * levels, kMaxDenseCandidates));
@@ -110,13 +110,8 @@ int DenseCsfub::evaluate(std::span<const Point3> users) {
         }
       }
   }
-  std::vector<std::uint8_t> los(segs.size()), ok(segs.size());
-  world.scene().visible_batch(segs, los);
-  const double tau_a = world.scenario().link.tau_access_dbm;
-  parallel::for_range(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
-    for (std::size_t k = br.begin(); k != br.end(); ++k)
-      ok[k] = world.access_links().evaluate_known_los(segs[k].a, segs[k].b, los[k] != 0, world.access_budget()).rssi_dbm >= tau_a;
-  });
+  std::vector<std::uint8_t> ok(segs.size());
+  world.access_ok_batch(segs, ok);
   int best = 0;
   for (std::size_t k = 0; k < segs.size(); ++k) {
     if (!ok[k]) continue;
@@ -189,7 +184,6 @@ RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c,
     return a.depth < b.depth;
   };
   std::partial_sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(budget), cands.end(), before);
-  const double tau_a = world.scenario().link.tau_access_dbm;
   std::vector<std::size_t> order(U);
   for (std::size_t i = 0; i < budget && r.n < static_cast<int>(U); ++i) {
     const Candidate& k = cands[i];
@@ -200,15 +194,17 @@ RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c,
     // The users in range, farthest (relative to range) first: the likeliest to fail.
     std::size_t n = 0;
     for (std::size_t v = 0; v < U; ++v)
-      if (k.in_range >> v & 1) order[n++] = v;
-    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), [&](std::size_t a, std::size_t b) {
-      return distance_3d_m(k.p, users[a]) / range[a] > distance_3d_m(k.p, users[b]) / range[b];
-    });
+      if (k.in_range >> v & 1) {
+        ratio[v] = distance_3d_m(k.p, users[v]) / range[v];
+        order[n++] = v;
+      }
+    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n),
+              [&](std::size_t a, std::size_t b) { return ratio[a] > ratio[b]; });
     int served = 0;
     for (std::size_t j = 0; j < n && served + left >= target; ++j) {
       --left;
       ++r.links;
-      if (world.access_rssi_dbm(k.p, users[order[j]]) >= tau_a) ++served;
+      if (world.access_ok(world.access_rssi_dbm(k.p, users[order[j]]))) ++served;
     }
     r.n = std::max(r.n, served);
   }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "terrain/prepare.h"
 
 namespace skyrelay {
@@ -61,6 +62,16 @@ UavState RelayWorld::apply_action(const UavState& s, int action) const {
 
 double RelayWorld::access_rssi_dbm(const Point3& uav, const Point3& user) const {
   return access_->evaluate(uav, user, access_budget_).rssi_dbm;
+}
+
+void RelayWorld::access_ok_batch(std::span<const Segment> segs, std::span<std::uint8_t> ok) const {
+  SKYRELAY_CHECK(ok.size() == segs.size(), "one result per link");
+  std::vector<std::uint8_t> los(segs.size());
+  scene_->visible_batch(segs, los);
+  parallel::for_range(tbb::blocked_range<std::size_t>(0, segs.size(), 256), [&](const tbb::blocked_range<std::size_t>& br) {
+    for (std::size_t k = br.begin(); k != br.end(); ++k)
+      ok[k] = access_ok(access_->evaluate_known_los(segs[k].a, segs[k].b, los[k] != 0, access_budget_).rssi_dbm);
+  });
 }
 
 double RelayWorld::backhaul_rssi_dbm(const Point3& uav) const {

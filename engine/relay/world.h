@@ -5,6 +5,7 @@
 // relay (simulator, CS-FUB, datasets) goes through one RelayWorld.
 #include <array>
 #include <memory>
+#include <span>
 
 #include "core/geometry.h"
 #include "core/grid.h"
@@ -70,6 +71,10 @@ class RelayWorld {
 
   /// Access RSSI, dBm, from a UAV at `uav` to a user at `user` (both m AMSL).
   [[nodiscard]] double access_rssi_dbm(const Point3& uav, const Point3& user) const;
+  /// AccessOK of many links at once, UAV at segs[k].a, user at segs[k].b (m AMSL):
+  /// ok[k] = 1 iff access_rssi_dbm(a, b) meets tau_a. LOS is cast as one batch, the links
+  /// are evaluated in parallel; the result does not depend on the thread count.
+  void access_ok_batch(std::span<const Segment> segs, std::span<std::uint8_t> ok) const;
   /// Backhaul RSSI, dBm, from the base station to a UAV at `uav`.
   [[nodiscard]] double backhaul_rssi_dbm(const Point3& uav) const;
   [[nodiscard]] bool access_ok(double rssi_dbm) const { return rssi_dbm >= scenario_.link.tau_access_dbm; }
