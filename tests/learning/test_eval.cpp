@@ -283,7 +283,9 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
       return f;
     }();
     if (parts[5] == "nan") continue;
-    if (parts[0] == "oracle-standing") EXPECT_EQ(parts[5], "1") << line;
+    if (parts[0] == "oracle-standing") {
+      EXPECT_EQ(parts[5], "1") << line;
+    }
     EXPECT_LE(std::stod(parts[7]), 1.0) << line;
   }
 }
