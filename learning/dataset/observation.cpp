@@ -11,12 +11,12 @@
 #include <limits>
 
 #include "core/atomic_file.h"
-#include "dataset/float16.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/provenance.h"
 #include "core/parallel.h"
 #include "core/version.h"
+#include "dataset/float16.h"
 
 namespace skyrelay::dataset {
 namespace {

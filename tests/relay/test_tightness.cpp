@@ -107,7 +107,8 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
     for (int t = 0; t <= 60; t += 6, ++steps) {
       const auto now = users.step(t);
       const int n_star = exact.evaluate(now).n_star;
-      const int n_dense = std::max(n_star, dense.evaluate(now));
+      const int dense_only = dense.evaluate(now);
+      const int n_dense = std::max(n_star, dense_only);
       const RefineResult r = refine_csfub(lattice, unlimited, now, n_star);
       EXPECT_EQ(r.n, n_dense) << "seed " << seed << " t " << t;
       EXPECT_EQ(refine_csfub(lattice, none, now, n_star).n, n_star);
@@ -117,7 +118,7 @@ TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
       EXPECT_GE(r1.n, n_star);
       EXPECT_LE(r1.n, n_dense);
       // Starting from nobody served, it finds N** too (it does not lean on P_t).
-      EXPECT_EQ(refine_csfub(lattice, unlimited, now, 0).n, std::max(0, dense.evaluate(now)));
+      EXPECT_EQ(refine_csfub(lattice, unlimited, now, 0).n, dense_only);
       raised += n_dense > n_star;
     }
   }
