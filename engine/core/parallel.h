@@ -45,6 +45,21 @@ extern "C" void AnnotateNewMemory(const char* file, int line, const volatile voi
 
 namespace skyrelay::parallel {
 
+#if defined(SKYRELAY_TSAN)
+#define SKYRELAY_TSAN_NOINLINE [[gnu::noinline]]
+#else
+#define SKYRELAY_TSAN_NOINLINE
+#endif
+
+/// Calls `f()`. In a TSan build it is never inlined, so that the frames of the TBB call
+/// made in `f` (TBB's wait node and context among them) lie below every local of the
+/// caller, where RegionSync::forget_dead_stack() reaches them; inlined, the compiler may
+/// place them above the caller's RegionSync.
+template <class F>
+SKYRELAY_TSAN_NOINLINE void call_in_own_frame(const F& f) {
+  f();
+}
+
 /// The fork and join edges of one parallel region (see the file comment), at the
 /// addresses of its two members, so that regions, nested or concurrent, stay apart.
 /// Construct it on the calling thread's stack (a local of the wrapper), wrap the body
@@ -128,8 +143,9 @@ class RegionSync {
   /// libtbb, where TSan sees no edge. Once the region has ended nothing touches those
   /// bytes again, yet TSan would pair that update with this thread's next use of them (a
   /// later region's body running at that depth). So the dead stack below this object
-  /// (this object lives in the caller's frame; everything below it is TBB's frames of the
-  /// ended region, or free) is made new memory: a region that has ended leaves no history
+  /// (this object lives in the wrapper's frame; the wrapper made its TBB call through
+  /// call_in_own_frame, so everything below it is TBB's frames of the ended region, or
+  /// free) is made new memory: a region that has ended leaves no history
   /// on the stack. Races on the heap, and between the bodies of a live region, are kept.
   void forget_dead_stack() const {
     const auto top = reinterpret_cast<std::uintptr_t>(this);
@@ -149,7 +165,7 @@ void for_range(const Range& range, const Body& body, Partitioner&& partitioner =
   RegionSync sync;
   const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
-  oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner));
+  call_in_own_frame([&] { oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner)); });
 }
 
 /// tbb::parallel_for over the indices [first, last): `body(i)` for each.
@@ -159,7 +175,7 @@ void for_each_index(Index first, Index last, const Body& body) {
   RegionSync sync;
   const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
-  oneapi::tbb::parallel_for(first, last, task);
+  call_in_own_frame([&] { oneapi::tbb::parallel_for(first, last, task); });
 }
 
 /// Sorts [first, last) by operator<, in parallel: equal parts sorted by tasks, then
@@ -196,7 +212,7 @@ void in_arena(oneapi::tbb::task_arena& arena, const F& f) {
   RegionSync sync;
   const auto task = sync.task(f);
   sync.fork();  // after the closure is built: the task reads it
-  arena.execute(task);
+  call_in_own_frame([&] { arena.execute(task); });
 }
 
 }  // namespace skyrelay::parallel

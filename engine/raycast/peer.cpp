@@ -2,7 +2,6 @@
 
 #include <embree3/rtcore.h>
 #include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
 #include <oneapi/tbb/task_arena.h>
 #include <pmmintrin.h>
@@ -17,6 +16,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace skyrelay {
 
@@ -124,8 +124,8 @@ void BareEmbreeRaster::trace(int threads, std::span<std::uint8_t> out) const {
                      std::to_string(im.grid_size));
   const auto n_blocks = static_cast<int>(im.starts.size() - 1);
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(
+  parallel::in_arena(arena, [&] {
+    parallel::for_range(
         tbb::blocked_range<int>(0, n_blocks, 1),
         [&](const tbb::blocked_range<int>& blocks) {
           const unsigned saved = _mm_getcsr();
