@@ -52,6 +52,25 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
   return r;
 }
 
+torch::Tensor flatten_parameters(QNetwork& net, bool grad, torch::Tensor* grad_buffer) {
+  torch::NoGradGuard no_grad;
+  auto params = net->parameters();
+  std::int64_t n = 0;
+  for (const auto& p : params) n += p.numel();
+  torch::Tensor buffer = torch::empty({n});
+  torch::Tensor grads = grad ? torch::zeros({n}) : torch::Tensor();
+  std::int64_t offset = 0;
+  for (auto& p : params) {
+    torch::Tensor slice = buffer.narrow(0, offset, p.numel()).view(p.sizes());
+    slice.copy_(p);
+    p.set_data(slice);
+    if (grad) p.mutable_grad() = grads.narrow(0, offset, p.numel()).view(p.sizes());
+    offset += p.numel();
+  }
+  if (grad_buffer) *grad_buffer = grads;
+  return buffer;
+}
+
 DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
   validate_cql_config(c);
   if (state_dim == 0) throw InputError("CQL state dimension must be > 0");
@@ -68,7 +87,11 @@ DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_
     for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
   }
   for (auto& p : impl_->target->parameters()) p.set_requires_grad(false);
-  impl_->optimizer = std::make_unique<torch::optim::Adam>(impl_->online->parameters(),
+  impl_->online_buffer = flatten_parameters(impl_->online, true, &impl_->grad_buffer);
+  impl_->target_buffer = flatten_parameters(impl_->target, false);
+  impl_->adam_param = impl_->online_buffer.detach().set_requires_grad(true);
+  impl_->adam_param.mutable_grad() = impl_->grad_buffer;
+  impl_->optimizer = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{impl_->adam_param},
                                                           torch::optim::AdamOptions(c.learning_rate));
 }
 
@@ -81,22 +104,19 @@ std::int64_t DiscreteCql::steps() const { return impl_->steps; }
 UpdateStats DiscreteCql::update(const HostBatch& h) {
   Impl& m = *impl_;
   const auto bsz = static_cast<std::int64_t>(h.size), dim = static_cast<std::int64_t>(m.state_dim);
-  CqlBatch b{torch::from_blob(const_cast<float*>(h.states), {bsz, dim}),
-             torch::from_blob(const_cast<std::int64_t*>(h.actions), {bsz}, torch::kInt64),
-             torch::from_blob(const_cast<float*>(h.rewards), {bsz}),
-             torch::from_blob(const_cast<float*>(h.next_states), {bsz, dim}),
-             torch::from_blob(const_cast<float*>(h.bootstrap), {bsz})};
+  const CqlBatch b{torch::from_blob(const_cast<float*>(h.states), {bsz, dim}),
+                   torch::from_blob(const_cast<std::int64_t*>(h.actions), {bsz}, torch::kInt64),
+                   torch::from_blob(const_cast<float*>(h.rewards), {bsz}),
+                   torch::from_blob(const_cast<float*>(h.next_states), {bsz, dim}),
+                   torch::from_blob(const_cast<float*>(h.bootstrap), {bsz})};
   const CqlLoss l = discrete_cql_loss(m.online, m.target, b, m.config);
-  m.optimizer->zero_grad();
+  m.grad_buffer.zero_();
   l.loss.backward();
-  if (m.config.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(m.online->parameters(), m.config.grad_clip_norm);
+  if (m.config.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(m.adam_param, m.config.grad_clip_norm);
   m.optimizer->step();
   {
     torch::NoGradGuard no_grad;
-    const double tau = m.config.tau;
-    auto src = m.online->parameters();
-    auto dst = m.target->parameters();
-    for (std::size_t i = 0; i < src.size(); ++i) dst[i].mul_(1.0 - tau).add_(src[i], tau);
+    m.target_buffer.mul_(1.0 - m.config.tau).add_(m.online_buffer, m.config.tau);
   }
   ++m.steps;
   UpdateStats s;

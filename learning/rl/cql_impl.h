@@ -41,10 +41,24 @@ struct CqlLoss {
 /// gap >= 0 always (logsumexp is at least the maximum), ln 27 for equal Q-values.
 CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b, const CqlConfig& c);
 
+/// Moves all of `net`'s parameters into one contiguous buffer, which it returns: each
+/// parameter keeps its autograd identity and becomes a view of its slice. The values are
+/// unchanged. With `grad` = true each parameter's gradient is also made a view of one
+/// buffer (returned in `grad_buffer`), which backward accumulates into in place.
+torch::Tensor flatten_parameters(QNetwork& net, bool grad, torch::Tensor* grad_buffer = nullptr);
+
+/// A training step's per-parameter bookkeeping runs on whole buffers: Adam, gradient
+/// clipping and the Polyak update each cost a few tensor operations per step instead of a
+/// few per parameter (six parameter tensors at 256-256). The maths is the same element for
+/// element; only the total gradient norm sums in another order.
 struct DiscreteCql::Impl {
   CqlConfig config;
   std::size_t state_dim = 0;
   QNetwork online{nullptr}, target{nullptr};
+  torch::Tensor online_buffer;  ///< every online parameter; the network's parameters are views of it
+  torch::Tensor target_buffer;  ///< the same for the target network
+  torch::Tensor grad_buffer;    ///< the online parameters' gradients, views of it
+  torch::Tensor adam_param;     ///< a leaf on online_buffer's storage whose gradient is grad_buffer: what Adam steps
   std::unique_ptr<torch::optim::Adam> optimizer;
   std::int64_t steps = 0;
 };
