@@ -1,12 +1,18 @@
 // Training throughput of the learning module (docs/learning.md, "Measured figures"):
 //   BM_CqlStep/<dim>       discrete CQL steps/s (batch 128, Q-network 256-256, Adam, Polyak),
 //                          states gathered from a float16 table of 4096 rows and converted per
-//                          batch, as in training; dim 5136 (raw) and 64 (latent)
+//                          batch, as in training; dim 5136 (raw) and 64 (latent), each with
+//                          the BLAS threads training gives it (rl::cql_blas_threads)
 //   BM_EncoderEpoch/<kind> one AE / VAE epoch over 2048 observations of 5136 values
 //                          (batch 256); docs extrapolate to 320k rows
 //   BM_Encode/<kind>       encoding throughput, rows/s
+// Rates are wall-clock: the BLAS threads do part of the work, outside this thread's CPU time.
 // The same CQL loop in PyTorch: benchmarks/cql_vs_pytorch.py (run both: cql_vs_pytorch.sh).
 #include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <string>
+#include <string_view>
 
 #include "encoders/encoder.h"
 #include "encoders/random.h"
@@ -29,6 +35,8 @@ void BM_CqlStep(benchmark::State& state) {
   const auto dim = static_cast<std::size_t>(state.range(0));
   const encoders::HalfMatrix table = random_table(4096, dim, 1);
   rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1);
+  const int threads = rl::cql_blas_threads(dim);  // as `skyrelay train` runs this dimension
+  const rl::BlasThreadsScope blas(threads);
   const std::size_t B = 128;
   encoders::Rng rng(2);
   std::vector<std::size_t> i1(B), i2(B);
@@ -46,8 +54,9 @@ void BM_CqlStep(benchmark::State& state) {
     benchmark::DoNotOptimize(cql.update({s.data(), a.data(), r.data(), s2.data(), m.data(), B}));
   }
   state.SetItemsProcessed(state.iterations());
+  state.SetLabel("BLAS threads " + std::to_string(threads));
 }
-BENCHMARK(BM_CqlStep)->Arg(5136)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+BENCHMARK(BM_CqlStep)->Arg(5136)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(5.0)->UseRealTime();
 
 void BM_EncoderEpoch(benchmark::State& state) {
   const encoders::HalfMatrix table = random_table(2048, 5136, 3);
@@ -61,7 +70,7 @@ void BM_EncoderEpoch(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 2048);
   state.SetLabel(c.repr + ", 2048 rows per epoch");
 }
-BENCHMARK(BM_EncoderEpoch)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->MinTime(1.0);
+BENCHMARK(BM_EncoderEpoch)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->MinTime(1.0)->UseRealTime();
 
 void BM_Encode(benchmark::State& state) {
   const encoders::HalfMatrix table = random_table(2048, 5136, 4);
@@ -76,16 +85,20 @@ void BM_Encode(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 2048);
   state.SetLabel(c.repr);
 }
-BENCHMARK(BM_Encode)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Encode)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
+// Besides Google Benchmark's flags: --threads=N, as the CLI's --threads (default 0, automatic).
 int main(int argc, char** argv) {
   rl::tune_malloc();
-  const rl::ComputeSetup setup = rl::configure_compute(0);
+  benchmark::Initialize(&argc, argv);
+  int threads = 0;
+  for (int i = 1; i < argc; ++i)
+    if (std::string_view(argv[i]).starts_with("--threads=")) threads = std::atoi(argv[i] + 10);
+  const rl::ComputeSetup setup = rl::configure_compute(threads);
   benchmark::AddCustomContext("compute", rl::describe(setup));
   for (const auto& w : setup.warnings) benchmark::AddCustomContext("warning", w);
-  benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # CQL steps/s of skyrelay (bench_cql) and of the same loop in Debian's PyTorch, side by
-# side, both with 1 torch thread and 2 OpenBLAS threads. Usage: benchmarks/cql_vs_pytorch.sh [build-dir]
+# side, both with 1 torch thread and the same OpenBLAS threads per input dimension (2 for
+# raw, 1 for latent input) and kernels (OpenBLAS's choice, or OPENBLAS_CORETYPE when set).
+# Usage: benchmarks/cql_vs_pytorch.sh [build-dir]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 build="${1:-build}"

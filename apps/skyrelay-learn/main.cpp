@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   const rl::ComputeSetup compute = rl::configure_compute(flags.threads);
   spdlog::debug("compute: {}", rl::describe(compute));
   for (const auto& w : compute.warnings) spdlog::warn("{}", w);
+  if (!compute.blas_core_note.empty()) spdlog::info("{}", compute.blas_core_note);
 
   cli::add_train_commands(app);
   cli::add_evaluate_commands(app);

@@ -2,6 +2,7 @@
 // Performance set-up of a training process (DESIGN.md section 10, docs/learning.md):
 // malloc thresholds, torch and OpenBLAS thread counts, and a check of which BLAS
 // libtorch's sgemm resolves to. Library code: it reports, the caller logs.
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@ struct ComputeSetup {
   std::string blas_library;    ///< file that defines sgemm_ (dladdr), "" if none was found
   std::string blas_config;     ///< openblas_get_config(), "" if not OpenBLAS
   bool openblas = false;
+  std::string blas_core_note;  ///< openblas_kernel_note(), "" when OpenBLAS runs the CPU's best kernels
   std::vector<std::string> warnings;  ///< one line each (reference BLAS, no BLAS found)
 };
 
@@ -22,11 +24,44 @@ struct ComputeSetup {
 /// per step). Call once at start-up, before large allocations.
 void tune_malloc();
 
+/// OpenBLAS's kernel set against the CPU: "" when OpenBLAS runs the best x86-64 family
+/// this CPU and OS support (SkylakeX's AVX-512 subset F, CD, BW, DQ, VL, else Haswell's
+/// AVX2 with FMA), else a one-line note naming the faster family and how to get it. Usually
+/// the cause is OPENBLAS_CORETYPE pinning an older set: skyrelay keeps the user's choice.
+/// (On a Zen 5 core the AVX-512 sgemm runs about 1.7x Haswell's at the Q-network's shapes.)
+std::string openblas_kernel_note();
+
 /// Pins threads: `threads` = 1 gives 1 torch thread and 1 BLAS thread (single-thread mode,
 /// bit-reproducible resume); 0 (automatic) or more gives 1 torch thread and
 /// min(max(threads, 2), cores) OpenBLAS threads, the fastest set-up measured here for
-/// batch-128 MLP steps (2 torch threads were 2.5x slower). Then finds the BLAS.
+/// batch-128 MLP steps (2 torch threads were 2.5x slower). Then finds the BLAS and its
+/// kernel set.
 ComputeSetup configure_compute(int threads);
+
+/// Inputs from which a CQL step runs the BLAS threads configure_compute chose; below, it
+/// runs 1. The step's matrices are batch 128 by the state dimension and 256: at a latent
+/// state (64) a second OpenBLAS thread costs more in hand-offs than it gains (1 thread:
+/// 1.2x the steps/s of 2, on the AVX-512 and on the Haswell kernels), at the raw 5136 it
+/// pays (2 threads: 1.2x). Measured at those two sizes only; the cut lies between.
+inline constexpr std::size_t kCqlBlasThreadsFromDim = 1024;
+
+/// BLAS threads for CQL on `state_dim` inputs: 1 below kCqlBlasThreadsFromDim, else the
+/// current OpenBLAS count (what configure_compute set). 1 without OpenBLAS.
+int cql_blas_threads(std::size_t state_dim);
+
+/// Sets OpenBLAS's thread count for the scope's lifetime, then restores the previous one
+/// (nothing without OpenBLAS). Thread counts change no result: OpenBLAS splits a product's
+/// rows and columns among threads, never a sum.
+class BlasThreadsScope {
+ public:
+  explicit BlasThreadsScope(int threads);
+  ~BlasThreadsScope();
+  BlasThreadsScope(const BlasThreadsScope&) = delete;
+  BlasThreadsScope& operator=(const BlasThreadsScope&) = delete;
+
+ private:
+  int previous_ = 0;
+};
 
 /// One line describing the set-up ("torch threads 1, OpenBLAS 0.3.21 (...) threads 2, ...").
 std::string describe(const ComputeSetup& s);

@@ -14,6 +14,7 @@
 #include "core/hash.h"
 #include "encoders/offline_data.h"
 #include "encoders/random.h"
+#include "rl/compute.h"
 
 namespace skyrelay::rl {
 namespace fs = std::filesystem;
@@ -243,6 +244,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   std::vector<float> s(B * dim), s2(B * dim), r(B), m(B);
   std::vector<std::int64_t> a(B);
   const long long last = o.stop_after_steps > 0 ? std::min<long long>(c.steps, o.stop_after_steps) : c.steps;
+  const BlasThreadsScope blas_threads(cql_blas_threads(dim));
   const auto t0 = std::chrono::steady_clock::now();
   progress_begin(progress, "cql (" + c.encoder.repr + ")", static_cast<std::size_t>(std::max(0LL, last - step)));
   while (step < last) {
