@@ -50,8 +50,9 @@ inline constexpr std::size_t kCqlBlasThreadsFromDim = 1024;
 int cql_blas_threads(std::size_t state_dim);
 
 /// Sets OpenBLAS's thread count for the scope's lifetime, then restores the previous one
-/// (nothing without OpenBLAS). Thread counts change no result: OpenBLAS splits a product's
-/// rows and columns among threads, never a sum.
+/// (nothing without OpenBLAS). The count can change the rounding of products (OpenBLAS
+/// blocks them differently per thread count), so bit-for-bit comparisons need the same
+/// --threads; single-thread mode runs 1 everywhere.
 class BlasThreadsScope {
  public:
   explicit BlasThreadsScope(int threads);
