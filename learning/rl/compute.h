@@ -40,9 +40,9 @@ ComputeSetup configure_compute(int threads);
 
 /// Inputs from which a CQL step runs the BLAS threads configure_compute chose; below, it
 /// runs 1. The step's matrices are batch 128 by the state dimension and 256: at a latent
-/// state (64) a second OpenBLAS thread costs more in hand-offs than it gains (1 thread:
-/// 1.2x the steps/s of 2, on the AVX-512 and on the Haswell kernels), at the raw 5136 it
-/// pays (2 threads: 1.2x). Measured at those two sizes only; the cut lies between.
+/// state (64) a second OpenBLAS thread costs about what it gains (1 thread: 1.13-1.29x the
+/// steps/s of 2 on OpenBLAS's AVX-512 kernels, about even on its Haswell ones), at the raw
+/// 5136 it pays (2 threads: 1.2-1.4x). Measured at those two sizes only; the cut lies between.
 inline constexpr std::size_t kCqlBlasThreadsFromDim = 1024;
 
 /// BLAS threads for CQL on `state_dim` inputs: 1 below kCqlBlasThreadsFromDim, else the
