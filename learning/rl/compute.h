@@ -28,7 +28,7 @@ void tune_malloc();
 /// this CPU and OS support (SkylakeX's AVX-512 subset F, CD, BW, DQ, VL, else Haswell's
 /// AVX2 with FMA), else a one-line note naming the faster family and how to get it. Usually
 /// the cause is OPENBLAS_CORETYPE pinning an older set: skyrelay keeps the user's choice.
-/// (On a Zen 5 core the AVX-512 sgemm runs about 1.7x Haswell's at the Q-network's shapes.)
+/// (On a Zen 5 core the AVX-512 sgemm runs 1.5-1.7x Haswell's at the Q-network's shapes.)
 std::string openblas_kernel_note();
 
 /// Pins threads: `threads` = 1 gives 1 torch thread and 1 BLAS thread (single-thread mode,

@@ -52,22 +52,21 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
   return r;
 }
 
-torch::Tensor flatten_parameters(QNetwork& net, bool grad, torch::Tensor* grad_buffer) {
+torch::Tensor flatten_parameters(QNetwork& net, torch::Tensor* grad_buffer) {
   torch::NoGradGuard no_grad;
   auto params = net->parameters();
   std::int64_t n = 0;
   for (const auto& p : params) n += p.numel();
   torch::Tensor buffer = torch::empty({n});
-  torch::Tensor grads = grad ? torch::zeros({n}) : torch::Tensor();
+  if (grad_buffer) *grad_buffer = torch::zeros({n});
   std::int64_t offset = 0;
   for (auto& p : params) {
     torch::Tensor slice = buffer.narrow(0, offset, p.numel()).view(p.sizes());
     slice.copy_(p);
     p.set_data(slice);
-    if (grad) p.mutable_grad() = grads.narrow(0, offset, p.numel()).view(p.sizes());
+    if (grad_buffer) p.mutable_grad() = grad_buffer->narrow(0, offset, p.numel()).view(p.sizes());
     offset += p.numel();
   }
-  if (grad_buffer) *grad_buffer = grads;
   return buffer;
 }
 
@@ -80,15 +79,10 @@ DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_
   const auto dim = static_cast<std::int64_t>(state_dim);
   impl_->online = QNetwork(dim, c.hidden_units, c.hidden_layers);
   impl_->target = QNetwork(dim, c.hidden_units, c.hidden_layers);
-  {
-    torch::NoGradGuard no_grad;
-    auto src = impl_->online->parameters();
-    auto dst = impl_->target->parameters();
-    for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
-  }
   for (auto& p : impl_->target->parameters()) p.set_requires_grad(false);
-  impl_->online_buffer = flatten_parameters(impl_->online, true, &impl_->grad_buffer);
-  impl_->target_buffer = flatten_parameters(impl_->target, false);
+  impl_->online_buffer = flatten_parameters(impl_->online, &impl_->grad_buffer);
+  impl_->target_buffer = flatten_parameters(impl_->target);
+  impl_->target_buffer.copy_(impl_->online_buffer);  // target = online (same layout, parameter for parameter)
   impl_->adam_param = impl_->online_buffer.detach().set_requires_grad(true);
   impl_->adam_param.mutable_grad() = impl_->grad_buffer;
   impl_->optimizer = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{impl_->adam_param},

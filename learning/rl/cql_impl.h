@@ -43,9 +43,9 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
 
 /// Moves all of `net`'s parameters into one contiguous buffer, which it returns: each
 /// parameter keeps its autograd identity and becomes a view of its slice. The values are
-/// unchanged. With `grad` = true each parameter's gradient is also made a view of one
-/// buffer (returned in `grad_buffer`), which backward accumulates into in place.
-torch::Tensor flatten_parameters(QNetwork& net, bool grad, torch::Tensor* grad_buffer = nullptr);
+/// unchanged. Given `grad_buffer`, each parameter's gradient is also made a view of one
+/// zeroed buffer, stored there, which backward accumulates into in place.
+torch::Tensor flatten_parameters(QNetwork& net, torch::Tensor* grad_buffer = nullptr);
 
 /// A training step's per-parameter bookkeeping runs on whole buffers: Adam, gradient
 /// clipping and the Polyak update each cost a few tensor operations per step instead of a
