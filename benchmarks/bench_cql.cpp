@@ -1,10 +1,13 @@
 // Training throughput of the learning module (docs/learning.md, "Measured figures"):
-//   BM_CqlStep/<dim>       discrete CQL steps/s (batch 128, Q-network 256-256, Adam, Polyak),
-//                          states gathered from a float16 table of 4096 rows and converted per
-//                          batch, as in training; dim 5136 (raw) and 64 (latent), each with
-//                          the BLAS threads training gives it (rl::cql_blas_threads)
-//   BM_CqlGradient/<dim>/<autograd> the step's gradient alone: hand-derived (training's) and
-//                          libtorch autograd of the loss, same network and batch
+//   BM_CqlStep/<dim>/<lanes> discrete CQL steps/s (batch 128, Q-network 256-256, Adam,
+//                          Polyak), states gathered from a float16 table of 4096 rows and
+//                          converted per batch, as in training; dim 5136 (raw) and 64
+//                          (latent); lanes 2: training's set-up (rl::cql_lanes: two lanes,
+//                          BLAS at 1 thread), lanes 1: one lane on every BLAS thread
+//                          configure_compute set (the peer: what the BLAS's own threads give)
+//   BM_CqlGradient/<dim>/<autograd> the step's gradient alone: hand-derived (training's, on
+//                          training's lanes) and libtorch autograd of the loss, same network
+//                          and batch
 //   BM_EncoderEpoch/<kind> one AE / VAE epoch over 2048 observations of 5136 values
 //                          (batch 256); docs extrapolate to 320k rows
 //   BM_Encode/<kind>       encoding throughput, rows/s
@@ -12,6 +15,7 @@
 // The same CQL loop in PyTorch: benchmarks/cql_vs_pytorch.py (run both: cql_vs_pytorch.sh).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <string>
 #include <string_view>
@@ -33,6 +37,10 @@ encoders::HalfMatrix random_table(std::size_t rows, std::size_t dim, std::uint64
   encoders::floats_to_halves(x.data(), x.size(), m.bits.data());
   return m;
 }
+
+/// OpenBLAS threads configure_compute set (main), the BLAS's own parallelism for the peers.
+int g_blas_threads = 1;
+int openblas_threads() { return g_blas_threads; }
 
 /// Batches of B = 128 transitions drawn as training draws them: random rows of a float16
 /// table of 4096, each with its next row, converted per batch; random actions and rewards.
@@ -60,18 +68,25 @@ struct BenchBatches {
 
 void BM_CqlStep(benchmark::State& state) {
   const auto dim = static_cast<std::size_t>(state.range(0));
+  const int lanes = static_cast<int>(state.range(1));
   BenchBatches batches(dim);
-  rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1);
-  const int threads = rl::cql_blas_threads(dim);  // as `skyrelay train` runs this dimension
-  const rl::BlasThreadsScope blas(threads);
+  // Set before the lanes' worker starts: OpenBLAS's count is process-wide.
+  const int blas_threads = lanes >= 2 ? 1 : openblas_threads();
+  const rl::BlasThreadsScope blas(blas_threads);
+  rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1, lanes);
   for (auto _ : state) {
     batches.draw();
     benchmark::DoNotOptimize(cql.update(batches.host()));
   }
   state.SetItemsProcessed(state.iterations());
-  state.SetLabel("BLAS threads " + std::to_string(threads));
+  state.SetLabel(std::to_string(lanes) + " lane(s), BLAS threads " + std::to_string(blas_threads));
 }
-BENCHMARK(BM_CqlStep)->Arg(5136)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(5.0)->UseRealTime();
+BENCHMARK(BM_CqlStep)
+    ->ArgsProduct({{5136, 64}, {2, 1}})
+    ->ArgNames({"dim", "lanes"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
 
 // The step's gradient alone, computed the two ways on the same network and batch: the
 // hand-derived one training uses, and libtorch's autograd of the loss's definition.
@@ -80,10 +95,13 @@ void BM_CqlGradient(benchmark::State& state) {
   const bool autograd = state.range(1) != 0;
   BenchBatches batches(dim);
   batches.draw();
-  rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1);
+  // Each at its best: the hand-derived gradient on training's lanes, autograd on every
+  // BLAS thread.
+  const int lanes = autograd ? 1 : rl::cql_lanes();
+  const int blas_threads = autograd ? openblas_threads() : 1;
+  const rl::BlasThreadsScope blas(blas_threads);
+  rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1, lanes);
   rl::DiscreteCql::Impl& m = cql.impl();
-  const int threads = rl::cql_blas_threads(dim);
-  const rl::BlasThreadsScope blas(threads);
   const rl::CqlBatch batch = rl::batch_tensors(batches.host(), dim);
   for (auto _ : state) {
     if (autograd) {
@@ -92,11 +110,12 @@ void BM_CqlGradient(benchmark::State& state) {
       l.loss.backward();
       benchmark::DoNotOptimize(l.loss.item<double>());
     } else {
-      benchmark::DoNotOptimize(rl::discrete_cql_gradient(m.online, m.target, batch, m.config));
+      benchmark::DoNotOptimize(rl::discrete_cql_gradient(m.online, m.target, batch, m.config, m.lanes.get()));
     }
   }
   state.SetItemsProcessed(state.iterations());
-  state.SetLabel(std::string(autograd ? "autograd" : "hand-derived") + ", BLAS threads " + std::to_string(threads));
+  state.SetLabel(std::string(autograd ? "autograd, " : "hand-derived, ") + std::to_string(lanes) +
+                 " lane(s), BLAS threads " + std::to_string(blas_threads));
 }
 BENCHMARK(BM_CqlGradient)
     ->ArgsProduct({{5136, 64}, {0, 1}})
@@ -144,6 +163,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (std::string_view(argv[i]).starts_with("--threads=")) threads = std::atoi(argv[i] + 10);
   const rl::ComputeSetup setup = rl::configure_compute(threads);
+  g_blas_threads = std::max(1, setup.blas_threads);
   benchmark::AddCustomContext("compute", rl::describe(setup));
   for (const auto& w : setup.warnings) benchmark::AddCustomContext("warning", w);
   benchmark::RunSpecifiedBenchmarks();

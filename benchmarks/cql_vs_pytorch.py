@@ -2,9 +2,9 @@
 """The discrete CQL step of benchmarks/bench_cql.cpp in PyTorch: batch 128, Q-network
 dim -> 256 -> 256 -> 27, Adam 3e-5, Huber TD, CQL(H) alpha 0.5, gradient clipping at 10,
 Polyak 0.005; states gathered from a float16 table of 4096 rows and converted per batch.
-Prints steps/s per input dimension. Threads: 1 torch thread; OpenBLAS threads as skyrelay
-gives each dimension (rl::cql_blas_threads): 1 below 1024 inputs, else OPENBLAS_NUM_THREADS
-(cql_vs_pytorch.sh sets 2, as skyrelay's automatic set-up)."""
+Prints steps/s per input dimension at 1 torch thread, once on 1 OpenBLAS thread and once on
+OPENBLAS_NUM_THREADS (cql_vs_pytorch.sh sets 2, the cores skyrelay's automatic set-up uses),
+and the better of the two: PyTorch's best use of the same cores."""
 import argparse
 import ctypes
 import os
@@ -67,10 +67,14 @@ def main():
     openblas = ctypes.CDLL("libopenblas.so.0")  # the instance torch's BLAS calls already use
     configured = int(os.environ.get("OPENBLAS_NUM_THREADS", "2"))
     for dim in (5136, 64):
-        threads = 1 if dim < 1024 else configured
-        openblas.openblas_set_num_threads(threads)
-        print(f"pytorch {torch.__version__} cql step dim {dim} (BLAS threads {threads}): "
-              f"{run(dim, args.seconds):.1f} steps/s")
+        rates = {}
+        for threads in sorted({1, configured}):
+            openblas.openblas_set_num_threads(threads)
+            rates[threads] = run(dim, args.seconds)
+            print(f"pytorch {torch.__version__} cql step dim {dim} (BLAS threads {threads}): "
+                  f"{rates[threads]:.1f} steps/s")
+        best = max(rates, key=rates.get)
+        print(f"pytorch best, dim {dim}: {rates[best]:.1f} steps/s (BLAS threads {best})")
 
 
 if __name__ == "__main__":

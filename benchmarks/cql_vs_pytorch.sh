@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CQL steps/s of skyrelay (bench_cql) and of the same loop in Debian's PyTorch, side by
-# side, both with 1 torch thread and the same OpenBLAS threads per input dimension (2 for
-# raw, 1 for latent input) and kernels (OpenBLAS's choice, or OPENBLAS_CORETYPE when set).
+# side, on the same two cores and OpenBLAS kernels (OpenBLAS's choice, or OPENBLAS_CORETYPE
+# when set), with 1 torch thread: skyrelay on its two lanes (BLAS at 1 thread) and on one
+# lane with 2 BLAS threads; PyTorch on 1 and on 2 BLAS threads, the better one its figure.
 # Usage: benchmarks/cql_vs_pytorch.sh [build-dir]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."

@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
   const cli::GlobalFlags& flags = cli::start_program(
       app, argc, argv,
       "BLAS threads (1: single-thread mode, bit-reproducible resume; 0: 2 or the core count if fewer); "
-      "torch itself always runs 1 thread");
+      "torch itself always runs 1 thread, and CQL with 2 or more runs its steps on two lanes of "
+      "one-thread products, the same bits as one");
   const rl::ComputeSetup compute = rl::configure_compute(flags.threads);
   spdlog::debug("compute: {}", rl::describe(compute));
   for (const auto& w : compute.warnings) spdlog::warn("{}", w);

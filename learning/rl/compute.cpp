@@ -85,10 +85,9 @@ ComputeSetup configure_compute(int threads) {
   return s;
 }
 
-int cql_blas_threads(std::size_t state_dim) {
+int cql_lanes() {
   const auto get = openblas_symbol<GetThreads>("openblas_get_num_threads");
-  if (!get || state_dim < kCqlBlasThreadsFromDim) return 1;
-  return get();
+  return get && get() >= 2 ? 2 : 1;
 }
 
 BlasThreadsScope::BlasThreadsScope(int threads) {

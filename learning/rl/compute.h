@@ -38,16 +38,11 @@ std::string openblas_kernel_note();
 /// kernel set.
 ComputeSetup configure_compute(int threads);
 
-/// Inputs from which a CQL step runs the BLAS threads configure_compute chose; below, it
-/// runs 1. The step's matrices are batch 128 by the state dimension and 256: at a latent
-/// state (64) a second OpenBLAS thread costs about what it gains (1 thread: 1.13-1.29x the
-/// steps/s of 2 on OpenBLAS's AVX-512 kernels, about even on its Haswell ones), at the raw
-/// 5136 it pays (2 threads: 1.2-1.4x). Measured at those two sizes only; the cut lies between.
-inline constexpr std::size_t kCqlBlasThreadsFromDim = 1024;
-
-/// BLAS threads for CQL on `state_dim` inputs: 1 below kCqlBlasThreadsFromDim, else the
-/// current OpenBLAS count (what configure_compute set). 1 without OpenBLAS.
-int cql_blas_threads(std::size_t state_dim);
+/// Lanes for CQL steps (rl/lanes.h): 2 when configure_compute set 2 or more OpenBLAS
+/// threads, else 1 (and 1 without OpenBLAS). A step on 2 lanes runs the BLAS at 1 thread:
+/// two one-thread products side by side beat one product on two BLAS threads at the
+/// step's shapes (batch 128 by 64 or 5136 inputs by 256; docs/learning.md, "Threads").
+int cql_lanes();
 
 /// Sets OpenBLAS's thread count for the scope's lifetime, then restores the previous one
 /// (nothing without OpenBLAS). The count can change the rounding of products (OpenBLAS

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "rl/cql_impl.h"
+#include "rl/lanes.h"
 
 namespace skyrelay::rl {
 
@@ -67,20 +68,32 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
   return r;
 }
 
-UpdateStats discrete_cql_gradient(QNetwork& online, QNetwork& target, const CqlBatch& b, const CqlConfig& c) {
+UpdateStats discrete_cql_gradient(QNetwork& online, QNetwork& target, const CqlBatch& b, const CqlConfig& c,
+                                  Lanes* lanes) {
   torch::NoGradGuard no_grad;
-  const torch::Tensor s = b.states.contiguous(), actions = b.actions.contiguous(), rewards = b.rewards.contiguous(),
-                      bootstrap = b.bootstrap.contiguous();
+  const torch::Tensor s = b.states.contiguous(), s_next = b.next_states.contiguous(), actions = b.actions.contiguous(),
+                      rewards = b.rewards.contiguous(), bootstrap = b.bootstrap.contiguous();
   const std::int64_t B = s.size(0);
-  // The online network on s and s' as one batch of 2B rows (fewer, larger products; 1.15x
-  // on a latent step); the ReLU outputs on s are the first B rows of each layer's.
-  std::vector<torch::Tensor> hidden;
-  const torch::Tensor q_both = online->forward(torch::cat({s, b.next_states}), &hidden);
-  for (torch::Tensor& h : hidden) h = h.narrow(0, 0, B);
-  const torch::Tensor q = q_both.narrow(0, 0, B).contiguous();
-  const torch::Tensor q_next = q_both.narrow(0, B, B).contiguous();
-  const torch::Tensor q_target = target->forward(b.next_states).contiguous();
   constexpr int A = kActionCount;
+  // Three passes of B rows, shared between the lanes: the online network on s (keeping its
+  // ReLU outputs) and on s', and the target on s', half of its rows on each lane.
+  std::vector<torch::Tensor> hidden;
+  torch::Tensor q, q_next;
+  const torch::Tensor q_target = torch::empty({B, A});
+  auto target_rows = [&](std::int64_t from, std::int64_t rows) {
+    if (rows > 0) q_target.narrow(0, from, rows).copy_(target->forward(s_next.narrow(0, from, rows)));
+  };
+  const std::int64_t half = B / 2;
+  run_on(
+      lanes,
+      [&] {
+        q = online->forward(s, &hidden).contiguous();
+        target_rows(0, half);
+      },
+      [&] {
+        q_next = online->forward(s_next).contiguous();
+        target_rows(half, B - half);
+      });
 
   // dL/dq, row by row (27 values each), and the loss terms.
   torch::Tensor dq = torch::empty({B, A});
@@ -128,17 +141,37 @@ UpdateStats discrete_cql_gradient(QNetwork& online, QNetwork& target, const CqlB
     di[a] += static_cast<float>((g - alpha) * inv_b);
   }
 
-  // Backward through the Linear layers, last first; no gradient of the input.
+  // Backward through the Linear layers, last first; no gradient of the input. At each
+  // layer one lane takes dz W (the next dz) and the other dW = dz^T h, equal in size; the
+  // first layer has no next dz, so its dW is split by rows between the lanes.
   std::vector<torch::nn::Linear> layers(online->hidden.begin(), online->hidden.end());
   layers.push_back(online->out);
   torch::Tensor dz = dq;
-  for (std::size_t k = layers.size(); k-- > 0;) {
+  for (std::size_t k = layers.size(); k-- > 1;) {
     torch::nn::Linear& layer = layers[k];
-    const torch::Tensor& input = k == 0 ? s : hidden[k - 1];
-    torch::mm_out(layer->weight.mutable_grad(), dz.t(), input);
-    torch::sum_out(layer->bias.mutable_grad(), dz, {0});
-    if (k > 0) dz = torch::threshold_backward(torch::mm(dz, layer->weight), hidden[k - 1], 0);
+    torch::Tensor dz_prev;
+    run_on(
+        lanes, [&] { dz_prev = torch::threshold_backward(torch::mm(dz, layer->weight), hidden[k - 1], 0); },
+        [&] {
+          torch::mm_out(layer->weight.mutable_grad(), dz.t(), hidden[k - 1]);
+          torch::sum_out(layer->bias.mutable_grad(), dz, {0});
+        });
+    dz = dz_prev;
   }
+  torch::nn::Linear& first = layers.front();
+  const std::int64_t units = first->weight.size(0), top = units / 2;
+  auto weight_rows = [&](std::int64_t from, std::int64_t rows) {
+    if (rows == 0) return;
+    torch::Tensor g = first->weight.mutable_grad().narrow(0, from, rows);
+    torch::mm_out(g, dz.narrow(1, from, rows).t(), s);
+  };
+  run_on(
+      lanes,
+      [&] {
+        weight_rows(0, top);
+        torch::sum_out(first->bias.mutable_grad(), dz, {0});
+      },
+      [&] { weight_rows(top, units - top); });
 
   UpdateStats st;
   st.td_loss = td_sum * inv_b;
@@ -185,7 +218,7 @@ SKYRELAY_VECTOR_CLONES void adam_polyak_pass(
 }  // namespace
 
 void clip_adam_polyak(torch::Tensor& grad, torch::Tensor& params, torch::Tensor& target, AdamState& adam,
-                      const OptimizerStep& o) {
+                      const OptimizerStep& o, Lanes* lanes) {
   const std::int64_t n = params.numel();
   for (const torch::Tensor* t : {&grad, &params, &target, &adam.exp_avg, &adam.exp_avg_sq})
     SKYRELAY_CHECK(t->is_contiguous() && t->scalar_type() == torch::kFloat && t->numel() == n,
@@ -200,9 +233,15 @@ void clip_adam_polyak(torch::Tensor& grad, torch::Tensor& params, torch::Tensor&
   float* t = target.data_ptr<float>();
   float* m = adam.exp_avg.data_ptr<float>();
   float* v = adam.exp_avg_sq.data_ptr<float>();
+  // Both passes split the buffers at the same index on either lane count.
+  const std::int64_t mid = n / 2;
   float scale = 1.0f;
   if (o.grad_clip_norm > 0) {
-    const double norm = std::sqrt(static_cast<double>(Eigen::Map<const Eigen::VectorXf>(g, n).squaredNorm()));
+    double sq[2];
+    run_on(
+        lanes, [&] { sq[0] = Eigen::Map<const Eigen::VectorXf>(g, mid).squaredNorm(); },
+        [&] { sq[1] = Eigen::Map<const Eigen::VectorXf>(g + mid, n - mid).squaredNorm(); });
+    const double norm = std::sqrt(sq[0] + sq[1]);
     const double coef = o.grad_clip_norm / (norm + 1e-6);
     if (coef < 1.0) scale = static_cast<float>(coef);
   }
@@ -217,7 +256,9 @@ void clip_adam_polyak(torch::Tensor& grad, torch::Tensor& params, torch::Tensor&
                               static_cast<float>(o.eps),
                               static_cast<float>(1.0 - o.tau),
                               static_cast<float>(o.tau)};
-  adam_polyak_pass(n, scale, g, p, t, m, v, k);
+  run_on(
+      lanes, [&] { adam_polyak_pass(mid, scale, g, p, t, m, v, k); },
+      [&] { adam_polyak_pass(n - mid, scale, g + mid, p + mid, t + mid, m + mid, v + mid, k); });
 }
 
 torch::Tensor flatten_parameters(QNetwork& net, torch::Tensor* grad_buffer) {
@@ -238,7 +279,8 @@ torch::Tensor flatten_parameters(QNetwork& net, torch::Tensor* grad_buffer) {
   return buffer;
 }
 
-DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
+DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed, int lanes)
+    : impl_(std::make_unique<Impl>()) {
   validate_cql_config(c);
   if (state_dim == 0) throw InputError("CQL state dimension must be > 0");
   impl_->config = c;
@@ -253,6 +295,7 @@ DiscreteCql::DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_
   impl_->target_buffer.copy_(impl_->online_buffer);  // target = online (same layout, parameter for parameter)
   impl_->adam.exp_avg = torch::zeros_like(impl_->online_buffer);
   impl_->adam.exp_avg_sq = torch::zeros_like(impl_->online_buffer);
+  impl_->lanes = std::make_unique<Lanes>(lanes >= 2);
 }
 
 DiscreteCql::~DiscreteCql() = default;
@@ -263,12 +306,12 @@ std::int64_t DiscreteCql::steps() const { return impl_->adam.step; }
 
 UpdateStats DiscreteCql::update(const HostBatch& h) {
   Impl& m = *impl_;
-  const UpdateStats s = discrete_cql_gradient(m.online, m.target, batch_tensors(h, m.state_dim), m.config);
+  const UpdateStats s = discrete_cql_gradient(m.online, m.target, batch_tensors(h, m.state_dim), m.config, m.lanes.get());
   OptimizerStep o;
   o.learning_rate = m.config.learning_rate;
   o.grad_clip_norm = m.config.grad_clip_norm;
   o.tau = m.config.tau;
-  clip_adam_polyak(m.grad_buffer, m.online_buffer, m.target_buffer, m.adam, o);
+  clip_adam_polyak(m.grad_buffer, m.online_buffer, m.target_buffer, m.adam, o, m.lanes.get());
   return s;
 }
 

@@ -81,7 +81,10 @@ struct HostBatch {
 class DiscreteCql {
  public:
   /// Networks initialised from torch's generator seeded with `seed`; target = online.
-  DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed);
+  /// `lanes` >= 2 runs each update's products on two threads (rl/lanes.h: the caller and a
+  /// worker this object owns), with the BLAS at one thread (BlasThreadsScope); the updates
+  /// are bit for bit those of one lane.
+  DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed, int lanes = 1);
   ~DiscreteCql();
   DiscreteCql(const DiscreteCql&) = delete;
   DiscreteCql& operator=(const DiscreteCql&) = delete;

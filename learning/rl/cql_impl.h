@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "rl/cql.h"
+#include "rl/lanes.h"
 
 namespace skyrelay::rl {
 
@@ -57,8 +58,11 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
 ///
 /// then for each Linear layer (z = h W^T + b, h' = relu z): dW = dz^T h, db = sum_B dz,
 /// dh = dz W, dz_prev = dh * [h > 0]. Tested against autograd of discrete_cql_loss and
-/// against PyTorch's (tests/learning).
-UpdateStats discrete_cql_gradient(QNetwork& online, QNetwork& target, const CqlBatch& b, const CqlConfig& c);
+/// against PyTorch's (tests/learning). Given parallel `lanes`, the passes and products are
+/// shared between them, each product a call of its own (the caller runs the BLAS at one
+/// thread); the result is the same bits as without.
+UpdateStats discrete_cql_gradient(QNetwork& online, QNetwork& target, const CqlBatch& b, const CqlConfig& c,
+                                  Lanes* lanes = nullptr);
 
 /// Moves all of `net`'s parameters into one contiguous buffer, which it returns: each
 /// parameter keeps its autograd identity and becomes a view of its slice. The values are
@@ -88,9 +92,10 @@ struct OptimizerStep {
 ///           p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)   (torch::optim::Adam)
 ///   Polyak: target = (1 - tau) target + tau p
 /// The same formulas as those libtorch operations, rounded in another order; tested against
-/// them run one after the other (test_cql.cpp). The five buffers must be distinct.
+/// them run one after the other (test_cql.cpp). The five buffers must be distinct. Each
+/// pass covers the buffers in two halves, one per lane; the same bits on one lane or two.
 void clip_adam_polyak(torch::Tensor& grad, torch::Tensor& params, torch::Tensor& target, AdamState& adam,
-                      const OptimizerStep& o);
+                      const OptimizerStep& o, Lanes* lanes = nullptr);
 
 /// A training step's per-parameter bookkeeping runs on whole buffers: the online and
 /// target networks' parameters, the gradients and Adam's moments are each one buffer, in
@@ -103,6 +108,7 @@ struct DiscreteCql::Impl {
   torch::Tensor target_buffer;  ///< the same for the target network
   torch::Tensor grad_buffer;    ///< the online parameters' gradients, views of it
   AdamState adam;               ///< over online_buffer; its step count is the algorithm's
+  std::unique_ptr<Lanes> lanes; ///< the step's two lanes (sequential unless constructed with 2)
 };
 
 }  // namespace skyrelay::rl

@@ -208,7 +208,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   sum.state_dim = states.dim;
 
   // CQL.
-  DiscreteCql cql(c.cql, states.dim, static_cast<std::uint64_t>(c.seed));
+  DiscreteCql cql(c.cql, states.dim, static_cast<std::uint64_t>(c.seed), cql_lanes());
   encoders::Rng rng(static_cast<std::uint64_t>(c.seed) * 0xd1342543de82ef95ULL + 11);
   long long step = 0;
   UpdateStats acc;  // sums over the current log interval (checkpointed, so a resume logs the same rows)
@@ -244,7 +244,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   std::vector<float> s(B * dim), s2(B * dim), r(B), m(B);
   std::vector<std::int64_t> a(B);
   const long long last = o.stop_after_steps > 0 ? std::min<long long>(c.steps, o.stop_after_steps) : c.steps;
-  const BlasThreadsScope blas_threads(cql_blas_threads(dim));
+  const BlasThreadsScope blas_threads(1);  // each lane's products run on its own thread
   const auto t0 = std::chrono::steady_clock::now();
   progress_begin(progress, "cql (" + c.encoder.repr + ")", static_cast<std::size_t>(std::max(0LL, last - step)));
   while (step < last) {

@@ -7,7 +7,9 @@
 
 #include "core/error.h"
 #include "encoders/random.h"
+#include "rl/compute.h"
 #include "rl/cql_impl.h"
+#include "rl/lanes.h"
 
 namespace skyrelay::rl {
 namespace {
@@ -17,6 +19,24 @@ CqlBatch random_batch(std::int64_t b, std::int64_t dim, std::uint64_t seed) {
   return {torch::randn({b, dim}), torch::randint(0, kActionCount, {b}, torch::kInt64), torch::rand({b}),
           torch::randn({b, dim}), torch::ones({b})};
 }
+
+/// Host batches of B random transitions (normal states, uniform rewards, random actions,
+/// no terminals), redrawn by each next().
+struct RandomHostBatches {
+  RandomHostBatches(std::size_t b, std::size_t dim, std::uint64_t seed)
+      : B(b), rng(seed), s(b * dim), s2(b * dim), r(b), m(b, 1.f), a(b) {}
+  HostBatch next() {
+    for (auto& v : s) v = static_cast<float>(rng.normal());
+    for (auto& v : s2) v = static_cast<float>(rng.normal());
+    for (auto& v : r) v = static_cast<float>(rng.uniform());
+    for (auto& v : a) v = static_cast<std::int64_t>(rng.below(kActionCount));
+    return {s.data(), a.data(), r.data(), s2.data(), m.data(), B};
+  }
+  std::size_t B;
+  encoders::Rng rng;
+  std::vector<float> s, s2, r, m;
+  std::vector<std::int64_t> a;
+};
 
 TEST(CqlLoss, ConservativeTermIsLn27ForEqualQValues) {
   CqlConfig c;
@@ -267,17 +287,8 @@ TEST(CqlDeterminism, SameSeedGivesIdenticalLossesForOneHundredSteps) {
     c.hidden_units = 64;
     DiscreteCql cql(c, 12, 42);
     std::vector<double> losses;
-    encoders::Rng rng(9);
-    const std::size_t B = 128;
-    std::vector<float> s(B * 12), s2(B * 12), r(B), m(B, 1.f);
-    std::vector<std::int64_t> a(B);
-    for (int step = 0; step < 100; ++step) {
-      for (auto& v : s) v = static_cast<float>(rng.normal());
-      for (auto& v : s2) v = static_cast<float>(rng.normal());
-      for (auto& v : r) v = static_cast<float>(rng.uniform());
-      for (auto& v : a) v = static_cast<std::int64_t>(rng.below(kActionCount));
-      losses.push_back(cql.update({s.data(), a.data(), r.data(), s2.data(), m.data(), B}).loss);
-    }
+    RandomHostBatches batches(128, 12, 9);
+    for (int step = 0; step < 100; ++step) losses.push_back(cql.update(batches.next()).loss);
     return losses;
   };
   const auto x = run(), y = run();
@@ -286,31 +297,79 @@ TEST(CqlDeterminism, SameSeedGivesIdenticalLossesForOneHundredSteps) {
   EXPECT_NE(x.front(), x.back());
 }
 
+TEST(Lanes, RunBothJobsAndPassOnTheirExceptions) {
+  for (const bool parallel : {false, true}) {
+    Lanes lanes(parallel);
+    EXPECT_EQ(lanes.parallel(), parallel);
+    std::vector<int> order;
+    int a = 0, b = 0;
+    for (int i = 0; i < 2000; ++i) lanes.run([&] { ++a; }, [&] { ++b; });
+    EXPECT_EQ(a, 2000);
+    EXPECT_EQ(b, 2000);
+    if (!parallel) {
+      lanes.run([&] { order.push_back(1); }, [&] { order.push_back(2); });
+      EXPECT_EQ(order, (std::vector<int>{1, 2}));
+    }
+    // b's exception when only b throws; a's when both do; a later run works again.
+    EXPECT_THROW(lanes.run([] {}, [] { throw InputError("b"); }), InputError);
+    try {
+      lanes.run([] { throw RunError("a"); }, [] { throw InputError("b"); });
+      ADD_FAILURE() << "no exception";
+    } catch (const RunError& e) {
+      EXPECT_STREQ(e.what(), "a");
+    }
+    lanes.run([&] { ++a; }, [&] { ++b; });
+    EXPECT_EQ(a + b, 4002);
+  }
+}
+
+// Two lanes share each step's products, every product a one-thread BLAS call of the same
+// shape as on one lane: the networks and Adam's moments stay bit for bit those of one lane.
+TEST(CqlLanes, TwoLanesGiveTheBitsOfOne) {
+  at::set_num_threads(1);
+  const BlasThreadsScope blas(1);
+  for (const int layers : {0, 2}) {
+    for (const std::size_t B : {std::size_t{128}, std::size_t{7}}) {
+      CqlConfig c;
+      c.hidden_units = 64;
+      c.hidden_layers = layers;
+      c.grad_clip_norm = B == 7 ? 0.01 : 10.0;  // clipping at every step, and (mostly) not
+      c.batch_size = static_cast<int>(B);
+      const std::size_t dim = 300;
+      DiscreteCql one(c, dim, 5, 1), two(c, dim, 5, 2);
+      ASSERT_FALSE(one.impl().lanes->parallel());
+      ASSERT_TRUE(two.impl().lanes->parallel());
+      RandomHostBatches batches(B, dim, 11);
+      for (int step = 0; step < 30; ++step) {
+        const HostBatch h = batches.next();
+        const UpdateStats x = one.update(h), y = two.update(h);
+        ASSERT_EQ(x.loss, y.loss) << "layers " << layers << ", B " << B << ", step " << step;
+        ASSERT_EQ(x.td_error, y.td_error);
+      }
+      const DiscreteCql::Impl &p = one.impl(), &q = two.impl();
+      EXPECT_TRUE(torch::equal(p.online_buffer, q.online_buffer)) << "layers " << layers << ", B " << B;
+      EXPECT_TRUE(torch::equal(p.target_buffer, q.target_buffer));
+      EXPECT_TRUE(torch::equal(p.grad_buffer, q.grad_buffer));
+      EXPECT_TRUE(torch::equal(p.adam.exp_avg, q.adam.exp_avg));
+      EXPECT_TRUE(torch::equal(p.adam.exp_avg_sq, q.adam.exp_avg_sq));
+      EXPECT_FALSE(torch::equal(p.online_buffer, p.target_buffer));  // the networks did train
+    }
+  }
+}
+
 TEST(CqlCheckpoint, SaveAndLoadContinueIdentically) {
   CqlConfig c;
   c.hidden_units = 16;
   DiscreteCql a(c, 6, 1), b(c, 6, 2);
-  const std::size_t B = 128;
-  encoders::Rng rng(4);
-  std::vector<float> s(B * 6), s2(B * 6), r(B), m(B, 1.f);
-  std::vector<std::int64_t> act(B);
-  auto fill = [&] {
-    for (auto& v : s) v = static_cast<float>(rng.normal());
-    for (auto& v : s2) v = static_cast<float>(rng.normal());
-    for (auto& v : r) v = static_cast<float>(rng.uniform());
-    for (auto& v : act) v = static_cast<std::int64_t>(rng.below(kActionCount));
-  };
-  for (int i = 0; i < 5; ++i) {
-    fill();
-    a.update({s.data(), act.data(), r.data(), s2.data(), m.data(), B});
-  }
+  RandomHostBatches batches(128, 6, 4);
+  for (int i = 0; i < 5; ++i) a.update(batches.next());
   encoders::Checkpoint ck("cql", 1);
   a.save_state(ck);
   b.load_state(ck);
   EXPECT_EQ(b.steps(), 5);
-  fill();
-  const double la = a.update({s.data(), act.data(), r.data(), s2.data(), m.data(), B}).loss;
-  const double lb = b.update({s.data(), act.data(), r.data(), s2.data(), m.data(), B}).loss;
+  const HostBatch h = batches.next();
+  const double la = a.update(h).loss;
+  const double lb = b.update(h).loss;
   EXPECT_EQ(la, lb);
 }
 
