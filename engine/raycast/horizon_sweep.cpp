@@ -44,6 +44,17 @@ constexpr int kExactStrips = 1;
 constexpr double kTol = 1e-6;
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 
+/// floor(x) and ceil(x) as an int, for finite |x| < 2^31, without a rounding call: the x86-64
+/// baseline has no rounding instruction, and the sweep takes several per beam and per cell.
+inline int floor_int(double x) {
+  const int i = static_cast<int>(x);
+  return i - (x < i);
+}
+inline int ceil_int(double x) {
+  const int i = static_cast<int>(x);
+  return i + (x > i);
+}
+
 /// Grid (col, row) of mapped vertex (a, b) for direction D: 0 east (a, b), 1 west
 /// (-a, -b), 2 south (b, a), 3 north (-b, -a). In every one the mesh's NW-SE diagonal
 /// (col - row = const) is a - b = const.
@@ -78,8 +89,8 @@ class DirectionSweep {
 
   void run(std::span<std::uint8_t> out, std::vector<std::uint32_t>& undecided) {
     const double rad_cells = in_.radius_m / g_.cell_m;
-    a1_line_ = static_cast<int>(std::floor(ao_)) + 1;
-    const int a_last = ao_ + rad_cells >= amax_ ? amax_ : static_cast<int>(std::floor(ao_ + rad_cells));
+    a1_line_ = floor_int(ao_) + 1;
+    const int a_last = ao_ + rad_cells >= amax_ ? amax_ : floor_int(ao_ + rad_cells);
     n_ = a_last - a1_line_ + 1;
     if (n_ <= 0) return;
     build_lines();
@@ -133,8 +144,8 @@ class DirectionSweep {
     for (int i = 1; i <= n_; ++i) {
       a_[i] = (a1_line_ + i - 1) - ao_;
       inv_a_[i] = 1.0 / a_[i];
-      blo_[i] = std::max(bmin_, static_cast<int>(std::floor(bo_ - a_[i])) - 3);
-      bhi_[i] = std::min(bmax_, static_cast<int>(std::ceil(bo_ + a_[i])) + 3);
+      blo_[i] = std::max(bmin_, floor_int(bo_ - a_[i]) - 3);
+      bhi_[i] = std::min(bmax_, ceil_int(bo_ + a_[i]) + 3);
       off_[i] = total;
       total += static_cast<std::size_t>(std::max(0, bhi_[i] - blo_[i] + 1));
     }
@@ -152,8 +163,8 @@ class DirectionSweep {
   /// below O, any point there has a raised slope below (zmax + margin - zO) / a_1.
   void first_strip_bound() {
     const double a1 = a_[1];
-    const int lo = std::max(bmin_, static_cast<int>(std::floor(bo_ - a1 - kTol)));
-    const int hi = std::min(bmax_, static_cast<int>(std::ceil(bo_ + a1 + kTol)));
+    const int lo = std::max(bmin_, floor_int(bo_ - a1 - kTol));
+    const int hi = std::min(bmax_, ceil_int(bo_ + a1 + kTol));
     double zmax = kNegInf;
     for (int a = a1_line_ - 1; a <= a1_line_; ++a)
       for (int b = lo; b <= hi; ++b) zmax = std::max(zmax, zv(a, b));
@@ -207,8 +218,8 @@ class DirectionSweep {
     const double u_disc = rad_cells >= at * 1.5 ? 1.0 : std::sqrt(std::max(0.0, (rad_cells * rad_cells) / (at * at) - 1.0));
     const double u_lo = std::max(-std::min(1.0, u_disc), (bmin_ - bo_) / at - kTol);
     const double u_hi = std::min(std::min(1.0, u_disc), (bmax_ - bo_) / at + kTol);
-    const int j_lo = std::max(0, static_cast<int>(std::floor((u_lo + 1.0) / w)) - 1);
-    const int j_hi = std::min(n_beams - 1, static_cast<int>(std::floor((u_hi + 1.0) / w)) + 1);
+    const int j_lo = std::max(0, floor_int((u_lo + 1.0) / w) - 1);
+    const int j_hi = std::min(n_beams - 1, floor_int((u_hi + 1.0) / w) + 1);
     for (int j = j_lo; j <= j_hi; ++j) {
       const double u0 = -1.0 + j * w, u1 = u0 + w;
       double bmn, bmx;
@@ -220,16 +231,16 @@ class DirectionSweep {
         bmx = bo_ + u1 * (u1 > 0.0 ? ai : ap);
       }
       const double hi_val =
-          strip_max(static_cast<int>(std::floor(bmn - kTol)), static_cast<int>(std::ceil(bmx + kTol)));
+          strip_max(floor_int(bmn - kTol), ceil_int(bmx + kTol));
       ub_[j] = std::max(ub_[j], hi_val);
       if (!lower_ok) continue;
       // Least crossing value on line i over the beam's tracks: the crossing's lowered
       // slope is piecewise linear in b, so its minimum is at an end or an interior vertex.
       const double bl = bo_ + u0 * ai - kTol, bh = bo_ + u1 * ai + kTol;
-      const int ml = static_cast<int>(std::floor(bl)), mh = static_cast<int>(std::ceil(bh));
+      const int ml = floor_int(bl), mh = ceil_int(bh);
       if (ml < bmin_ || mh > bmax_ || ml < blo_[i] || mh > bhi_[i]) continue;
       auto lerp_at = [&](double b) {
-        const int m = std::min(static_cast<int>(std::floor(b)), mh - 1);
+        const int m = std::min(floor_int(b), mh - 1);
         const double f = b - m;
         const double s0 = sig(i, m), s1 = sig(i, m + 1);
         return s0 + f * (s1 - s0);
@@ -243,21 +254,21 @@ class DirectionSweep {
   // Surface heights at crossings of a track with the three edge families, in double from
   // the mesh's float32 vertices. Indices are clamped against rounding at the hull's edge.
   [[nodiscard]] double z_on_line(int a, double b) const {  // line a = const
-    int m = static_cast<int>(std::floor(b));
+    int m = floor_int(b);
     m = std::clamp(m, bmin_, bmax_ - 1);
     const double f = std::clamp(b - m, 0.0, 1.0);
     const double z0 = zv(a, m);
     return f == 0.0 ? z0 : z0 + f * (zv(a, m + 1) - z0);
   }
   [[nodiscard]] double z_on_row(double a, int b) const {  // row b = const
-    int k = static_cast<int>(std::floor(a));
+    int k = floor_int(a);
     k = std::clamp(k, amin_, amax_ - 1);
     const double f = std::clamp(a - k, 0.0, 1.0);
     const double z0 = zv(k, b);
     return f == 0.0 ? z0 : z0 + f * (zv(k + 1, b) - z0);
   }
   [[nodiscard]] double z_on_diagonal(double a, int n) const {  // a - b = n
-    int k = static_cast<int>(std::floor(a));
+    int k = floor_int(a);
     k = std::clamp(k, std::max(amin_, bmin_ + n), std::min(amax_, bmax_ + n) - 1);
     const double f = std::clamp(a - k, 0.0, 1.0);
     const double z0 = zv(k, k - n);
@@ -278,8 +289,8 @@ class DirectionSweep {
     for (int a = line_from; a < a_hi; ++a) add(a, z_on_line(a, bo_ + u * (a - ao_)));
     if (u != 0.0) {
       const double b0 = bo_ + u * (a_lo - ao_), b1 = bo_ + u * (a_hi - ao_);
-      const int n0 = static_cast<int>(std::floor(std::min(b0, b1))) + 1;
-      const int n1 = static_cast<int>(std::ceil(std::max(b0, b1))) - 1;
+      const int n0 = floor_int(std::min(b0, b1)) + 1;
+      const int n1 = ceil_int(std::max(b0, b1)) - 1;
       for (int n = n0; n <= n1; ++n) {
         const double a = ao_ + (n - bo_) / u;
         if (a > a_lo && a < a_hi) add(a, z_on_row(a, n));
@@ -287,8 +298,8 @@ class DirectionSweep {
     }
     if (u != 1.0) {
       const double d0 = a_lo - (bo_ + u * (a_lo - ao_)), d1 = a_hi - (bo_ + u * (a_hi - ao_));
-      const int n0 = static_cast<int>(std::floor(std::min(d0, d1))) + 1;
-      const int n1 = static_cast<int>(std::ceil(std::max(d0, d1))) - 1;
+      const int n0 = floor_int(std::min(d0, d1)) + 1;
+      const int n1 = ceil_int(std::max(d0, d1)) - 1;
       for (int n = n0; n <= n1; ++n) {
         const double a = (n + bo_ - u * ao_) / (1.0 - u);
         if (a > a_lo && a < a_hi) add(a, z_on_diagonal(a, n));
@@ -321,11 +332,11 @@ class DirectionSweep {
     const int a_line = a1_line_ + t - 1;
     int lo, hi;
     if constexpr (D <= 1) {
-      lo = static_cast<int>(std::ceil(bo_ - ap));
-      hi = static_cast<int>(std::floor(bo_ + ap));
+      lo = ceil_int(bo_ - ap);
+      hi = floor_int(bo_ + ap);
     } else {
-      lo = static_cast<int>(std::floor(bo_ - ap)) + 1;
-      hi = static_cast<int>(std::ceil(bo_ + ap)) - 1;
+      lo = floor_int(bo_ - ap) + 1;
+      hi = ceil_int(bo_ + ap) - 1;
     }
     lo = std::max(lo, bmin_);
     hi = std::min(hi, bmax_);
