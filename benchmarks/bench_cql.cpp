@@ -70,7 +70,7 @@ void BM_CqlStep(benchmark::State& state) {
   const auto dim = static_cast<std::size_t>(state.range(0));
   const int lanes = static_cast<int>(state.range(1));
   BenchBatches batches(dim);
-  // Set before the lanes' worker starts: OpenBLAS's count is process-wide.
+  // Process-wide: both lanes' products run on one BLAS thread each.
   const int blas_threads = lanes >= 2 ? 1 : openblas_threads();
   const rl::BlasThreadsScope blas(blas_threads);
   rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1, lanes);

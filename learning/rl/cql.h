@@ -82,8 +82,9 @@ class DiscreteCql {
  public:
   /// Networks initialised from torch's generator seeded with `seed`; target = online.
   /// `lanes` >= 2 runs each update's products on two threads (rl/lanes.h: the caller and a
-  /// worker this object owns), with the BLAS at one thread (BlasThreadsScope); the updates
-  /// are bit for bit those of one lane.
+  /// worker this object owns); the caller sets the BLAS to one thread for them
+  /// (BlasThreadsScope, as train.cpp does), else each lane's products spread over the BLAS's
+  /// threads too. The updates are bit for bit those of one lane.
   DiscreteCql(const CqlConfig& c, std::size_t state_dim, std::uint64_t seed, int lanes = 1);
   ~DiscreteCql();
   DiscreteCql(const DiscreteCql&) = delete;

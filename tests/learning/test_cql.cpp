@@ -2,8 +2,15 @@
 // full and partial action coverage, and determinism. The one test file that uses tensors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <mutex>
 #include <vector>
+
+#if defined(__x86_64__)
+#include <xmmintrin.h>
+#endif
 
 #include "core/error.h"
 #include "encoders/random.h"
@@ -25,9 +32,10 @@ CqlBatch random_batch(std::int64_t b, std::int64_t dim, std::uint64_t seed) {
 struct RandomHostBatches {
   RandomHostBatches(std::size_t b, std::size_t dim, std::uint64_t seed)
       : B(b), rng(seed), s(b * dim), s2(b * dim), r(b), m(b, 1.f), a(b) {}
-  HostBatch next() {
-    for (auto& v : s) v = static_cast<float>(rng.normal());
-    for (auto& v : s2) v = static_cast<float>(rng.normal());
+  /// `scale` multiplies the states (tiny ones give denormal products).
+  HostBatch next(double scale = 1.0) {
+    for (auto& v : s) v = static_cast<float>(scale * rng.normal());
+    for (auto& v : s2) v = static_cast<float>(scale * rng.normal());
     for (auto& v : r) v = static_cast<float>(rng.uniform());
     for (auto& v : a) v = static_cast<std::int64_t>(rng.below(kActionCount));
     return {s.data(), a.data(), r.data(), s2.data(), m.data(), B};
@@ -320,7 +328,39 @@ TEST(Lanes, RunBothJobsAndPassOnTheirExceptions) {
     }
     lanes.run([&] { ++a; }, [&] { ++b; });
     EXPECT_EQ(a + b, 4002);
+    // A run() from inside a job runs its two jobs there, in order, instead of waiting on
+    // the lane it is already using.
+    std::vector<int> nested;
+    std::mutex mu;
+    auto push = [&](int v) {
+      const std::lock_guard<std::mutex> lock(mu);
+      nested.push_back(v);
+    };
+    lanes.run([&] { lanes.run([&] { push(1); }, [&] { push(2); }); },
+              [&] { lanes.run([&] { push(3); }, [&] { push(4); }); });
+    std::sort(nested.begin(), nested.end());
+    EXPECT_EQ(nested, (std::vector<int>{1, 2, 3, 4}));
   }
+}
+
+TEST(Lanes, TheWorkerRunsUnderTheCallersAutogradAndFloatingPointModes) {
+  Lanes lanes(true);
+  for (const bool grad : {false, true}) {
+    const c10::AutoGradMode mode(grad);
+    bool seen = !grad;
+    lanes.run([] {}, [&] { seen = c10::GradMode::is_enabled(); });
+    EXPECT_EQ(seen, grad);
+  }
+#if defined(__x86_64__)
+  const unsigned saved = _mm_getcsr();
+  for (const unsigned mode : {saved | 0x8040u, saved & ~0x8040u}) {  // FTZ and DAZ on, off
+    _mm_setcsr(mode);
+    unsigned seen = 0;
+    lanes.run([] {}, [&] { seen = _mm_getcsr(); });
+    EXPECT_EQ(seen & 0xffc0u, mode & 0xffc0u);  // control bits (the low six are flags)
+  }
+  _mm_setcsr(saved);
+#endif
 }
 
 // Two lanes share each step's products, every product a one-thread BLAS call of the same
@@ -328,10 +368,21 @@ TEST(Lanes, RunBothJobsAndPassOnTheirExceptions) {
 TEST(CqlLanes, TwoLanesGiveTheBitsOfOne) {
   at::set_num_threads(1);
   const BlasThreadsScope blas(1);
-  for (const int layers : {0, 2}) {
+#if defined(__x86_64__)
+  const unsigned csr = _mm_getcsr();
+#endif
+  for (const int layers : {0, 2, 1}) {
+    // The last case sets flush-to-zero and denormals-are-zero on the caller after the
+    // worker started and feeds states small enough (1e-38) for denormal products: the
+    // worker must take the caller's mode at each hand-off.
+    const bool flush = layers == 1;
+#if !defined(__x86_64__)
+    if (flush) continue;
+#endif
+    const double scale = flush ? 1e-38 : 1.0;
     for (const std::size_t B : {std::size_t{128}, std::size_t{7}}) {
       CqlConfig c;
-      c.hidden_units = 64;
+      c.hidden_units = layers == 2 ? 256 : 64;
       c.hidden_layers = layers;
       c.grad_clip_norm = B == 7 ? 0.01 : 10.0;  // clipping at every step, and (mostly) not
       c.batch_size = static_cast<int>(B);
@@ -340,19 +391,29 @@ TEST(CqlLanes, TwoLanesGiveTheBitsOfOne) {
       ASSERT_FALSE(one.impl().lanes->parallel());
       ASSERT_TRUE(two.impl().lanes->parallel());
       RandomHostBatches batches(B, dim, 11);
+#if defined(__x86_64__)
+      if (flush) _mm_setcsr(csr | 0x8040u);
+#endif
       for (int step = 0; step < 30; ++step) {
-        const HostBatch h = batches.next();
+        const HostBatch h = batches.next(scale);
         const UpdateStats x = one.update(h), y = two.update(h);
         ASSERT_EQ(x.loss, y.loss) << "layers " << layers << ", B " << B << ", step " << step;
         ASSERT_EQ(x.td_error, y.td_error);
       }
+#if defined(__x86_64__)
+      _mm_setcsr(csr);
+#endif
+      // Bytes, not values: under denormals-are-zero a comparison would call denormals 0.
+      auto same_bits = [](const torch::Tensor& x, const torch::Tensor& y) {
+        return x.numel() == y.numel() && std::memcmp(x.data_ptr<float>(), y.data_ptr<float>(), x.numel() * sizeof(float)) == 0;
+      };
       const DiscreteCql::Impl &p = one.impl(), &q = two.impl();
-      EXPECT_TRUE(torch::equal(p.online_buffer, q.online_buffer)) << "layers " << layers << ", B " << B;
-      EXPECT_TRUE(torch::equal(p.target_buffer, q.target_buffer));
-      EXPECT_TRUE(torch::equal(p.grad_buffer, q.grad_buffer));
-      EXPECT_TRUE(torch::equal(p.adam.exp_avg, q.adam.exp_avg));
-      EXPECT_TRUE(torch::equal(p.adam.exp_avg_sq, q.adam.exp_avg_sq));
-      EXPECT_FALSE(torch::equal(p.online_buffer, p.target_buffer));  // the networks did train
+      EXPECT_TRUE(same_bits(p.online_buffer, q.online_buffer)) << "layers " << layers << ", B " << B;
+      EXPECT_TRUE(same_bits(p.target_buffer, q.target_buffer));
+      EXPECT_TRUE(same_bits(p.grad_buffer, q.grad_buffer));
+      EXPECT_TRUE(same_bits(p.adam.exp_avg, q.adam.exp_avg));
+      EXPECT_TRUE(same_bits(p.adam.exp_avg_sq, q.adam.exp_avg_sq));
+      EXPECT_FALSE(same_bits(p.online_buffer, p.target_buffer));  // the networks did train
     }
   }
 }
