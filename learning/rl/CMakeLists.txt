@@ -1,7 +1,7 @@
 # rl: discrete CQL (config, algorithm, loss), the training pipeline, the learned policy
 # and the compute set-up. cql.cpp includes <torch/torch.h> (and Eigen, for the
-# gradient norm), compute.cpp <ATen/Parallel.h>;
-# the public headers carry no torch types.
+# gradient norm), compute.cpp <ATen/Parallel.h>, lanes.cpp <ATen/ThreadLocalState.h>;
+# the public headers include no torch header (cql_impl.h, for the tensor maths, aside).
 skyrelay_add_library(rl
   PUBLIC_DEPS skyrelay::encoders skyrelay::dataset ${TORCH_LIBRARIES}
   PRIVATE_DEPS Eigen3::Eigen ${CMAKE_DL_LIBS})
