@@ -40,7 +40,6 @@ encoders::HalfMatrix random_table(std::size_t rows, std::size_t dim, std::uint64
 
 /// OpenBLAS threads configure_compute set (main), the BLAS's own parallelism for the peers.
 int g_blas_threads = 1;
-int openblas_threads() { return g_blas_threads; }
 
 /// Batches of B = 128 transitions drawn as training draws them: random rows of a float16
 /// table of 4096, each with its next row, converted per batch; random actions and rewards.
@@ -71,7 +70,7 @@ void BM_CqlStep(benchmark::State& state) {
   const int lanes = static_cast<int>(state.range(1));
   BenchBatches batches(dim);
   // Process-wide: both lanes' products run on one BLAS thread each.
-  const int blas_threads = lanes >= 2 ? 1 : openblas_threads();
+  const int blas_threads = lanes >= 2 ? 1 : g_blas_threads;
   const rl::BlasThreadsScope blas(blas_threads);
   rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1, lanes);
   for (auto _ : state) {
@@ -98,7 +97,7 @@ void BM_CqlGradient(benchmark::State& state) {
   // Each at its best: the hand-derived gradient on training's lanes, autograd on every
   // BLAS thread.
   const int lanes = autograd ? 1 : rl::cql_lanes();
-  const int blas_threads = autograd ? openblas_threads() : 1;
+  const int blas_threads = autograd ? g_blas_threads : 1;
   const rl::BlasThreadsScope blas(blas_threads);
   rl::DiscreteCql cql(rl::CqlConfig{}, dim, 1, lanes);
   rl::DiscreteCql::Impl& m = cql.impl();
