@@ -10,6 +10,16 @@
 
 namespace skyrelay::encoders {
 namespace fs = std::filesystem;
+namespace {
+
+/// A shape as "(d0, d1, ...)", for messages.
+std::string text(const std::vector<std::int64_t>& v) {
+  std::string t = "(";
+  for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + std::to_string(v[i]);
+  return t + ")";
+}
+
+}  // namespace
 
 const std::string& Checkpoint::meta(const std::string& key) const {
   const auto it = meta_.find(key);
@@ -35,11 +45,6 @@ const std::vector<std::int64_t>& Checkpoint::shape(const std::string& name) cons
 
 std::vector<float> Checkpoint::floats(const std::string& name, const std::vector<std::int64_t>& shape) const {
   const Section& s = section(name);
-  auto text = [](const std::vector<std::int64_t>& v) {
-    std::string t = "(";
-    for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + std::to_string(v[i]);
-    return t + ")";
-  };
   if (s.dtype != "f32" || s.shape != shape)
     throw InputError(origin_ + ": section '" + name + "' has shape " + text(s.shape) + ", expected " + text(shape));
   std::vector<float> v(s.data.size() / sizeof(float));
@@ -111,8 +116,21 @@ Checkpoint Checkpoint::read(const fs::path& path, const std::string& kind, std::
     for (const auto& s : h.at("sections")) {
       const std::size_t off = s.at("offset").get<std::size_t>(), n = s.at("bytes").get<std::size_t>();
       if (off > payload_bytes || n > payload_bytes - off) throw InputError(name + ": checkpoint section out of range");
-      c.sections_[s.at("name").get<std::string>()] =
-          Section{s.at("dtype").get<std::string>(), s.at("shape").get<std::vector<std::int64_t>>(), all.substr(start + off, n)};
+      Section sec{s.at("dtype").get<std::string>(), s.at("shape").get<std::vector<std::int64_t>>(), {}};
+      const std::string section_name = s.at("name").get<std::string>();
+      // The checksum covers the payload only: the header's sizes must agree with themselves.
+      std::size_t values = 1;
+      for (const std::int64_t d : sec.shape) {
+        if (d < 0 || (d > 0 && values > (payload_bytes / sizeof(float)) / static_cast<std::size_t>(d)))
+          throw InputError(name + ": checkpoint section '" + section_name + "' has an impossible shape " + text(sec.shape));
+        values *= static_cast<std::size_t>(d);
+      }
+      if (sec.dtype != "f32" || values * sizeof(float) != n)
+        throw InputError(name + ": checkpoint section '" + section_name + "' holds " + std::to_string(n) + " bytes of " +
+                         sec.dtype + ", its shape " + text(sec.shape) + " needs " +
+                         std::to_string(values * sizeof(float)) + " bytes of f32");
+      sec.data = all.substr(start + off, n);
+      c.sections_[section_name] = std::move(sec);
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(name + ": checkpoint header is malformed (" + e.what() + ")");

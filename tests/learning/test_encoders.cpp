@@ -4,8 +4,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 #include "core/error.h"
+#include "encoders/checkpoint.h"
 #include "encoders/encoder.h"
 #include "encoders/random.h"
 #include "learning_fixtures.h"
@@ -185,6 +188,42 @@ TEST_F(RealData, NeuralFitsAreDeterministic) {
   const NeuralResult a = fit_neural(*data_, "vae", 1), b = fit_neural(*data_, "vae", 1);
   EXPECT_EQ(a.fit.loss, b.fit.loss);
   EXPECT_EQ(a.z, b.z);
+}
+
+// The payload's checksum does not cover the header: a section whose byte count disagrees
+// with its shape (the JSON still valid, the checksum still right) is refused on reading,
+// before any caller copies shape-many values out of it.
+TEST(Checkpoint, RefusesASectionWhoseBytesDisagreeWithItsShape) {
+  test::TempDir dir;
+  Checkpoint c("test", 1);
+  const std::vector<float> v(27, 0.5f);
+  c.put_floats("out.bias", {27}, v.data());
+  const fs::path p = dir / "c.ckpt";
+  c.write(p);
+  EXPECT_EQ(Checkpoint::read(p, "test", 1).floats("out.bias", {27}), v);
+  std::string bytes;
+  {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream all;
+    all << in.rdbuf();
+    bytes = all.str();
+  }
+  for (const auto& [from, to] : {std::pair{std::string("\"bytes\":108"), std::string("\"bytes\":  0")},
+                                 std::pair{std::string("\"shape\":[27]"), std::string("\"shape\":[28]")},
+                                 std::pair{std::string("\"shape\":[27]"), std::string("\"shape\":[-1]")}}) {
+    std::string edited = bytes;
+    const auto at = edited.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    edited.replace(at, from.size(), to);
+    const fs::path q = dir / "edited.ckpt";
+    std::ofstream(q, std::ios::binary) << edited;
+    try {
+      (void)Checkpoint::read(q, "test", 1);
+      ADD_FAILURE() << "no error for " << to;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("section 'out.bias'"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST_F(RealData, CheckpointRoundTripsAndRejectsBadFiles) {
