@@ -190,27 +190,57 @@ struct LinearEdge {
   std::size_t right_begin = 0;  ///< breakpoints [right_begin, n) lie strictly after it
 };
 
+/// Which ends of a sub-path are the principal edge (the others are terminals).
+enum class EdgeEnd { kNone, kLeft, kRight };
+
 /// Largest-nu point strictly inside the sub-path (sa, ha) -> (sb, hb) among breakpoints
 /// [i0, i1) (all strictly inside it) and the interior maxima of the segments between
 /// consecutive ones. The pieces between a sub-path end that is an edge and its nearest
 /// breakpoint hold no interior maximum (c is 0 at the edge and linear up to it), and the
 /// terminals lie outside the terrain span, so nothing else can win.
 /// key_floor: points of key <= key_floor are not reported (found stays false if none beats it).
+/// edge_end: for a Deygout sub-path, the end that is the principal edge. A breakpoint then
+/// counts only where nu has a local maximum, not where it still rises towards a neighbour
+/// or towards the edge (where c and nu go to 0): the breakpoints on the principal crest's
+/// own flank, mesh crossings at arbitrary distances from it, are not a second obstacle.
 LinearEdge max_nu_on_subpath(const LinearProfile& p, double sa, double ha, double sb, double hb,
-                             std::size_t i0, std::size_t i1, double key_floor = -kInfinity) {
+                             std::size_t i0, std::size_t i1, double key_floor = -kInfinity,
+                             EdgeEnd edge_end = EdgeEnd::kNone) {
   LinearEdge best;
   best.key = key_floor;
   if (i0 >= i1) return best;
   const double span = sb - sa;
   const double inv_span = 1.0 / span;
   const double slope = (hb - ha) * inv_span;  // chord height per unit s
+  auto sigma_of = [&](std::size_t i) { return (p.s[i] - sa) * inv_span; };
+  auto clearance_of = [&](std::size_t i) { return p.height_m[i] - (ha + slope * (p.s[i] - sa)); };
+  // key = c |c| / q has d key / d sigma of the sign of 2 c' q - c q' (q = sigma (1 - sigma)):
+  // true when key rises from breakpoint i (sigma, c) towards the point (sigma_n, c_n).
+  auto rises_towards = [](double sigma, double c, double sigma_n, double c_n) {
+    const double q = sigma * (1.0 - sigma), dq = 1.0 - 2.0 * sigma, ds = sigma_n - sigma;
+    return 2.0 * (c_n - c) * q - c * dq * ds > 0.0;  // (2 c' q - c q') ds, the sign of key's change
+  };
+  auto local_maximum = [&](std::size_t i, double sigma, double c) {
+    std::size_t r = i + 1;
+    while (r < i1 && !(p.s[r] > p.s[i])) ++r;  // past breakpoints at the same place
+    if (r < i1 ? rises_towards(sigma, c, sigma_of(r), clearance_of(r))
+               : edge_end == EdgeEnd::kRight && rises_towards(sigma, c, 1.0, 0.0))
+      return false;
+    std::size_t l = i;
+    while (l > i0 && !(p.s[l - 1] < p.s[i])) --l;
+    if (l > i0 ? rises_towards(sigma, c, sigma_of(l - 1), clearance_of(l - 1))
+               : edge_end == EdgeEnd::kLeft && rises_towards(sigma, c, 0.0, 0.0))
+      return false;
+    return true;
+  };
   // Pass 1: breakpoints.
   for (std::size_t i = i0; i < i1; ++i) {
-    const double sigma = (p.s[i] - sa) * inv_span;
-    const double c = p.height_m[i] - (ha + slope * (p.s[i] - sa));
+    const double sigma = sigma_of(i);
+    const double c = clearance_of(i);
     const double q = sigma * (1.0 - sigma);
     if (!(q > 0.0)) continue;  // rounding put it on an end
     if (!(c * std::abs(c) > best.key * q)) continue;  // key = c |c| / q does not beat the best
+    if (edge_end != EdgeEnd::kNone && !local_maximum(i, sigma, c)) continue;
     best.found = true;
     best.key = c * std::abs(c) / q;
     best.s = p.s[i];
@@ -341,9 +371,9 @@ DiffractionResult linear_profile_diffraction_unchecked(const LinearProfile& p, d
   r.loss_db = ep.loss_db;
   if (max_edges == 1) return r;
   const LinearEdge lt = max_nu_on_subpath(p, 0.0, p.tx_height_m, principal.s, principal.height_m, 0,
-                                          principal.left_end);
+                                          principal.left_end, -kInfinity, EdgeEnd::kRight);
   const LinearEdge lr = max_nu_on_subpath(p, principal.s, principal.height_m, 1.0, p.rx_height_m,
-                                          principal.right_begin, n);
+                                          principal.right_begin, n, -kInfinity, EdgeEnd::kLeft);
   DiffractionEdge et, er;
   if (lt.found) et = to_edge(lt, 0.0, principal.s, p.path_length_m, wavelength_m);
   if (lr.found) er = to_edge(lr, principal.s, 1.0, p.path_length_m, wavelength_m);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -290,6 +291,47 @@ TEST(LinearProfile, SignOfTheLargestNuIsTheCrestAboveTheChord) {
   const auto none = linear_profile_diffraction({2000.0, 0.0, 50.0, {}, {}}, 2.0);
   EXPECT_EQ(none.loss_db, 0.0);
   EXPECT_TRUE(std::isinf(none.max_nu));
+}
+
+// Deygout over a linear profile: a mesh crossing on the principal crest's own flank, at
+// any distance from the crest, is not a second edge. Close to the crest the clearance
+// above the sub-path chord and nu both go to 0, so taking that crossing as the sub-path
+// edge would add up to J(0) = 6 dB (and C) depending only on where the mesh's lines cross
+// the track. A genuine second ridge still counts, as it does in the sampled construction.
+TEST(LinearProfile, DeygoutIgnoresCrossingsOnThePrincipalCrestsFlank) {
+  // 10 km, tx 100 m, rx 1.5 m, a 60 m tent ridge from 4 to 6 km with its crest at 5 km.
+  const double d_m = 10'000.0;
+  std::vector<double> s = {0.05, 0.4, 0.5, 0.6, 0.95};
+  std::vector<double> h = {0.0, 0.0, 60.0, 0.0, 0.0};
+  const auto base = linear_profile_diffraction({d_m, 100.0, 1.5, s, h}, 2.0, 3);
+  ASSERT_EQ(base.edge_count, 1);  // the flanks are straight: no sub-path edge on either side
+  for (const double from_crest_m : {400.0, 10.0, 1.0, 0.01}) {
+    for (const int side : {-1, 1}) {
+      std::vector<double> s2 = s, h2 = h;
+      const double at = 0.5 + side * from_crest_m / d_m;
+      const auto pos = std::lower_bound(s2.begin(), s2.end(), at) - s2.begin();
+      s2.insert(s2.begin() + pos, at);
+      h2.insert(h2.begin() + pos, 60.0 * (1.0 - from_crest_m / 1000.0));  // on the flank's line
+      const auto r = linear_profile_diffraction({d_m, 100.0, 1.5, s2, h2}, 2.0, 3);
+      EXPECT_EQ(r.edge_count, 1) << from_crest_m << " m, side " << side;
+      EXPECT_NEAR(r.loss_db, base.loss_db, 1e-9) << from_crest_m << " m, side " << side;
+    }
+  }
+  // With an 80 m crest at 5 km, a 95 m ridge at 2.5 km (5 m above the tx-crest chord) is
+  // a tx-side edge: the linear and the sampled constructions, on the same points, agree
+  // (the crests are breakpoints and samples).
+  s = {0.05, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.95};
+  h = {0.0, 0.0, 95.0, 0.0, 0.0, 80.0, 0.0, 0.0};
+  const auto two = linear_profile_diffraction({d_m, 100.0, 1.5, s, h}, 2.0, 3);
+  ASSERT_EQ(two.edge_count, 2);
+  EXPECT_NEAR(two.edges[0].distance_m, 5000.0, 1e-6);
+  EXPECT_NEAR(two.edges[1].distance_m, 2500.0, 1e-6);
+  EXPECT_NEAR(two.edges[1].clearance_m, 5.0, 1e-9);
+  std::vector<double> dist_m;
+  for (const double f : s) dist_m.push_back(f * d_m);
+  const auto sampled = deygout_diffraction({d_m, 100.0, 1.5, dist_m, h}, 2.0, 3);
+  EXPECT_NEAR(two.loss_db, sampled.loss_db, 1e-9);
+  EXPECT_GT(two.loss_db, linear_profile_diffraction({d_m, 100.0, 1.5, s, h}, 2.0, 1).loss_db + 5.0);
 }
 
 TEST(LinearProfile, RejectsBadProfiles) {
