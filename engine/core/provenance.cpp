@@ -3,11 +3,17 @@
 #include <nlohmann/json.hpp>
 
 #include "core/hash.h"
+#include "core/source_hash.h"
 #include "core/version.h"
 
 namespace skyrelay {
 
-Provenance::Provenance(std::string format) : format_(std::move(format)), software_(std::string("skyrelay ") + kVersion) {}
+const std::string& software_id() {
+  static const std::string id = std::string("skyrelay ") + kVersion + " source " + std::string(kSourceHash).substr(0, 16);
+  return id;
+}
+
+Provenance::Provenance(std::string format) : format_(std::move(format)), software_(software_id()) {}
 
 Provenance& Provenance::add_hash(std::string role, std::string sha256_hex) {
   inputs_.emplace_back(std::move(role), std::move(sha256_hex));

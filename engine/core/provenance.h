@@ -1,6 +1,6 @@
 #pragma once
 // The provenance stamp of an artefact (a cache, a dataset, a checkpoint): what made it.
-// Its format and version, the skyrelay version that wrote it, and the content hashes of
+// Its format and version, the skyrelay build that wrote it, and the content hashes of
 // its inputs, in a fixed order. The stamp's key (SHA-256 of its canonical text) is what a
 // reader compares: a mismatch is a clear error, never silent reuse.
 #include <string>
@@ -8,6 +8,12 @@
 #include <vector>
 
 namespace skyrelay {
+
+/// "skyrelay <kVersion> source <16 hex digits>": the version and the start of the hash of
+/// the sources that decide what caches, rasters and datasets hold (core, terrain, raycast,
+/// propagation, coverage, relay, learning/dataset; taken at build time). Every stamp and
+/// cache key records it, so an artefact of a build of other sources is refused.
+const std::string& software_id();
 
 class Provenance {
  public:
@@ -21,11 +27,11 @@ class Provenance {
   Provenance& add_text(std::string role, const std::string& canonical_text);
 
   [[nodiscard]] const std::string& format() const { return format_; }
-  /// The skyrelay version recorded (the running one, kVersion).
+  /// The software recorded (the running build's software_id()).
   [[nodiscard]] const std::string& software() const { return software_; }
   [[nodiscard]] const std::vector<std::pair<std::string, std::string>>& inputs() const { return inputs_; }
 
-  /// Canonical text: "format <f>\nsoftware skyrelay <v>\n<role> <sha256>\n..." in the
+  /// Canonical text: "format <f>\nsoftware <software_id()>\n<role> <sha256>\n..." in the
   /// order the inputs were added.
   [[nodiscard]] std::string text() const;
   /// Lower-case hex SHA-256 of text(): the key that readers compare.

@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/provenance.h"
 #include "core/version.h"
 #include "coverage/coverage.h"
 #include "terrain/gdal_env.h"
@@ -73,7 +74,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     const LinkModel& m = options.model;
     const std::pair<const char*, std::string> items[] = {
         {"product", "skyrelay coverage raster"},
-        {"software", std::string("skyrelay ") + kVersion},
+        {"software", software_id()},
         {"tx_e_m", num(raster.tx.e_m)},
         {"tx_n_m", num(raster.tx.n_m)},
         {"tx_z_m_amsl", num(raster.tx.z_m)},

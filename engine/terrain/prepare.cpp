@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/provenance.h"
 #include "core/version.h"
 #include "terrain/class_table.h"
 #include "terrain/gdal_env.h"
@@ -322,7 +323,7 @@ TerrainPlan plan_terrain(const PrepareOptions& o) {
   plan.inputs.push_back(resolve_input("class_table", find_class_table(o)));
 
   Sha256 key;
-  key.update(kTerrainFormatVersion).update("\n").update(kVersion).update("\n");
+  key.update(kTerrainFormatVersion).update("\n").update(software_id()).update("\n");
   for (const auto& in : plan.inputs)
     key.update(in.role + " " + in.path.filename().string() + " " + in.sha256 + "\n");
   key.update("res_m=" + fmt_num(o.res_m) + " extent=" + fmt_num(plan.grid.west_m) + "," +

@@ -98,7 +98,10 @@ TEST(Config, NumbersPrintExactlyAndAsFloats) {
 TEST(Provenance, CanonicalTextAndKey) {
   Provenance p("toy-format 3");
   p.add_hash("terrain", std::string(64, 'a')).add_text("config", "x = 1\n");
-  const std::string expect = "format toy-format 3\nsoftware skyrelay " + std::string(kVersion) + "\nterrain " +
+  // The software is the version and the start of the source hash (16 hex digits).
+  ASSERT_EQ(software_id().rfind("skyrelay " + std::string(kVersion) + " source ", 0), 0u) << software_id();
+  ASSERT_EQ(software_id().size(), ("skyrelay " + std::string(kVersion) + " source ").size() + 16);
+  const std::string expect = "format toy-format 3\nsoftware " + software_id() + "\nterrain " +
                              std::string(64, 'a') + "\nconfig " + sha256_hex("x = 1\n") + "\n";
   EXPECT_EQ(p.text(), expect);
   EXPECT_EQ(p.key(), sha256_hex(expect));

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "core/error.h"
-#include "core/version.h"
+#include "core/provenance.h"
 #include "coverage/coverage.h"
 #include "fixtures.h"
 #include "propagation/free_space.h"
@@ -201,7 +201,7 @@ TEST(CoverageGeoTiff, RoundTripsBandsAndMetadata) {
   EXPECT_EQ(meta("freq_ghz"), "2");
   EXPECT_EQ(meta("tx_power_dbm"), "23");
   EXPECT_NEAR(std::stod(meta("k_factor")), kStandardK, 1e-9);
-  EXPECT_EQ(meta("software"), std::string("skyrelay ") + kVersion);
+  EXPECT_EQ(meta("software"), software_id());
   EXPECT_EQ(meta("terrain_source"), "hand-built test stack");
   EXPECT_EQ(meta("terrain_hash"), fc.terrain.content_hash());
   EXPECT_NE(meta("landcover_loss_db").find("built_up=10"), std::string::npos);
