@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <memory>
+#include <optional>
 
 #include "cli.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "dataset/dataset.h"
 #include "eval/evaluate.h"
 #include "eval/experiment.h"
 #include "learn_commands.h"
@@ -44,15 +46,19 @@ void run_evaluate(const EvaluateOptions& o) {
   }
   if (data.empty()) throw InputError("--data: the dataset the episodes are held out from is required with --baseline");
   if (seed == 0) seed = 1;
+  std::optional<rl::LearnedPolicy> policy;
+  if (!o.run.empty()) {
+    policy.emplace(o.run);
+    policy->check_dataset(dataset::read_dataset_info(data));  // --data may name another dataset than the run's
+  }
   const auto ew = eval::open_eval_world(data, {}, progress());
   const auto seeds = eval::held_out_user_seeds(ew->setup, o.episodes, seed);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<eval::EvalEpisode> episodes;
   std::string name;
-  if (!o.run.empty()) {
-    rl::LearnedPolicy policy(o.run);
-    name = policy.name();
-    episodes = eval::evaluate_policy(*ew, policy, seeds, seed, o.steps, progress());
+  if (policy) {
+    name = policy->name();
+    episodes = eval::evaluate_policy(*ew, *policy, seeds, seed, o.steps, progress());
   } else {
     name = o.baseline;
     episodes = eval::evaluate_baseline(*ew, o.baseline, seeds, seed, o.steps, progress());

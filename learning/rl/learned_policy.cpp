@@ -2,12 +2,14 @@
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "encoders/offline_data.h"
 #include "rl/train.h"
 
 namespace skyrelay::rl {
 
 LearnedPolicy::LearnedPolicy(const std::filesystem::path& run_dir) {
   const auto enc_path = run_dir / "encoder.ckpt", cql_path = run_dir / "cql.ckpt";
+  encoder_path_ = enc_path;
   encoder_ = encoders::load_encoder(enc_path);
   const encoders::Checkpoint c = encoders::Checkpoint::read(cql_path, "cql", kCqlFormatVersion);
   if (c.meta("encoder_key") != sha256_file_hex(enc_path))
@@ -17,10 +19,15 @@ LearnedPolicy::LearnedPolicy(const std::filesystem::path& run_dir) {
   cql_ = std::make_unique<DiscreteCql>(tc.cql, encoder_->latent_dim(), 0);
   cql_->load_state(c);
   latent_.resize(encoder_->latent_dim());
+  halves_.resize(encoder_->latent_dim());
   name_ = std::string("cql-") + encoders::encoder_kind_name(encoder_->kind());
 }
 
 LearnedPolicy::~LearnedPolicy() = default;
+
+void LearnedPolicy::check_dataset(const dataset::DatasetInfo& info) const {
+  encoders::check_encoder_layout(*encoder_, encoder_path_.string(), info);
+}
 
 int LearnedPolicy::act(std::span<const float> observation, const dataset::PolicyState&) { return act(observation); }
 
@@ -29,6 +36,11 @@ int LearnedPolicy::act(std::span<const float> observation) {
     throw InputError("observation of " + std::to_string(observation.size()) + " values, the policy's encoder expects " +
                      std::to_string(encoder_->input_dim()));
   encoder_->encode(observation.data(), 1, latent_.data());
+  if (encoder_->kind() == encoders::EncoderKind::kRaw) {
+    // Training keeps standardised raw states in float16 (train.cpp): act on the same values.
+    encoders::floats_to_halves(latent_.data(), latent_.size(), halves_.data());
+    encoders::halves_to_floats(halves_.data(), halves_.size(), latent_.data());
+  }
   int action = 0;
   cql_->greedy(latent_.data(), 1, &action);
   return action;

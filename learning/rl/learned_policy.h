@@ -24,12 +24,17 @@ class LearnedPolicy final : public dataset::Policy {
   int act(std::span<const float> observation);
 
   [[nodiscard]] const encoders::Encoder& encoder() const { return *encoder_; }
+  /// InputError unless the dataset `info` describes has the observation dimension and
+  /// layout the encoder was fitted on (the check training makes), e.g. before evaluating.
+  void check_dataset(const dataset::DatasetInfo& info) const;
 
  private:
   std::string name_;
+  std::filesystem::path encoder_path_;
   std::unique_ptr<encoders::Encoder> encoder_;
   std::unique_ptr<DiscreteCql> cql_;
   std::vector<float> latent_;
+  std::vector<std::uint16_t> halves_;  ///< raw runs: latent_ rounded to float16 as in training
 };
 
 }  // namespace skyrelay::rl

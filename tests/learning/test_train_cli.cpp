@@ -66,6 +66,16 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   EXPECT_EQ(policy.act(row), act);
   row.pop_back();
   EXPECT_THROW(policy.act(row), InputError);
+  // evaluate --data: a dataset of the same dimension but another layout is refused.
+  EXPECT_NO_THROW(policy.check_dataset(d.info));
+  dataset::DatasetInfo other = d.info;
+  other.layout_json += " ";
+  try {
+    policy.check_dataset(other);
+    ADD_FAILURE() << "no error for another observation layout";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("another observation layout"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TrainCli, RawRunUsesTheFullObservation) {
