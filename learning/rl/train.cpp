@@ -179,7 +179,13 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     for (std::size_t r = 0; r < states.half.rows; ++r) {
       states.half.rows_to_float(r, 1, row.data());
       encoder->encode(row.data(), 1, z.data());
-      encoders::floats_to_halves(z.data(), states.dim, states.half.bits.data() + r * states.dim);
+      std::uint16_t* out = states.half.bits.data() + r * states.dim;
+      encoders::floats_to_halves(z.data(), states.dim, out);
+      for (std::size_t f = 0; f < states.dim; ++f)
+        if ((out[f] & 0x7C00u) == 0x7C00u)  // all exponent bits: infinity (or NaN)
+          throw InputError(c.data + ": row " + std::to_string(r) + ", feature " + std::to_string(f) +
+                           " standardises to " + std::to_string(z[f]) +
+                           ", beyond float16's range; fit the raw encoder on every row");
       if (r % 1024 == 0) progress_advance(progress, std::min<std::size_t>(1024, states.half.rows - r));
     }
     progress_end(progress);
