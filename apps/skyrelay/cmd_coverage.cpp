@@ -177,7 +177,7 @@ void add_link_options(CLI::App* cmd, CoverageState& st) {
   cmd->add_option("--k", st.k, "Effective Earth-radius factor k (> 0), or 'inf' for a flat Earth");
   cmd->add_option("--model", st.model,
                   "NLOS model: knife-edge (P.526 J(nu) at the dominant edge), deygout (up to --deygout-edges), "
-                  "constant (+ --constant-nlos-db), rma-av (TR 36.777 LoS/NLoS path loss)")
+                  "constant (+ --constant-nlos-db), rma-av (TR 36.777 LoS/NLoS path loss, a base station to an aerial UE)")
       ->check(CLI::IsMember({"knife-edge", "deygout", "constant", "rma-av"}));
   cmd->add_option("--constant-nlos-db", st.options.model.constant_nlos_db, "Excess loss of the constant model, dB");
   cmd->add_option("--deygout-edges", st.options.model.deygout_max_edges, "Edges of the Deygout construction (1-3)");

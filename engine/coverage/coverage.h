@@ -62,7 +62,8 @@ struct CoverageFigureOptions {
 CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOptions& options,
                                 Progress* progress = nullptr);
 
-/// Writes band 1 RSSI (float32 dBm, nodata NaN) and band 2 LOS (1/0/255, nodata 255)
+/// Writes band 1 RSSI (float32, unit dBm, nodata NaN) and band 2 LOS (1 visible, 0 blocked,
+/// 255 outside the radius)
 /// as a tiled, compressed GeoTIFF on the terrain CRS, atomically. Both bands are
 /// float32 (a GeoTIFF holds one type for all bands), and the file's single nodata value
 /// (GDAL_NODATA is one tag per file) is NaN: band 2's 255 is a documented value, not a

@@ -65,6 +65,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     // with the value 255, as its description and the metadata say.
     ds->GetRasterBand(1)->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
     write_band(*ds, 1, raster.rssi_dbm, g, "rssi_dbm", path);
+    ds->GetRasterBand(1)->SetUnitType("dBm");
     std::vector<float> los(raster.los.begin(), raster.los.end());
     write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, 255 outside radius)", path);
 

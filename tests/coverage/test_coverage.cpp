@@ -188,6 +188,7 @@ TEST(CoverageGeoTiff, RoundTripsBandsAndMetadata) {
   EXPECT_TRUE(std::isnan(ds->GetRasterBand(2)->GetNoDataValue(&has)));  // one nodata tag per GeoTIFF
   EXPECT_EQ(std::string(ds->GetMetadataItem("los_values")).substr(0, 11), "1 visible, ");
   EXPECT_STREQ(ds->GetRasterBand(1)->GetDescription(), "rssi_dbm");
+  EXPECT_STREQ(ds->GetRasterBand(1)->GetUnitType(), "dBm");
   EXPECT_NE(std::string(ds->GetRasterBand(2)->GetDescription()).find("los"), std::string::npos);
   EXPECT_STREQ(ds->GetMetadataItem("COMPRESSION", "IMAGE_STRUCTURE"), "DEFLATE");
   int bx = 0, by = 0;

@@ -45,8 +45,15 @@ TEST(KnifeEdge, ReferenceIntegratorIsSane) {
 }
 
 TEST(KnifeEdge, FollowsTheExactFresnelCurve) {
-  for (double nu : {-0.78, 0.0, 1.0, 2.4})
-    EXPECT_NEAR(knife_edge_loss_db(nu), exact_knife_edge_db(nu), 0.1) << "nu=" << nu;
+  // Every 0.01 over -0.78..2.4: eq. 31 stays within 0.11 dB of the exact curve (its
+  // largest error there, 0.103 dB, is near nu = -0.55).
+  double worst_db = 0.0;
+  for (int k = 0; k <= 318; ++k) {
+    const double nu = -0.78 + 0.01 * k;
+    worst_db = std::max(worst_db, std::abs(knife_edge_loss_db(nu) - exact_knife_edge_db(nu)));
+  }
+  EXPECT_LT(worst_db, 0.11);
+  EXPECT_GT(worst_db, 0.1);  // the documented figure, not a looser one
   EXPECT_NEAR(knife_edge_loss_db(0.0), 6.0, 0.1);
   EXPECT_NEAR(knife_edge_loss_db(1.0), 13.9, 0.1);
 }
