@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -151,9 +152,16 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir.string() + ": cannot create the run folder (" + ec.message() + ")");
-  if (!o.resume || !fs::exists(config_path)) {
+  {
+    // The resolved config beside the checkpoints; a resume given another --steps or --data
+    // updates it, so that a later --resume continues to the same end.
     const std::string toml = train_config_toml(c);
-    write_file_atomic(config_path, toml.data(), toml.size());
+    std::string old;
+    if (fs::exists(config_path)) {
+      std::ifstream in(config_path, std::ios::binary);
+      old.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    if (old != toml) write_file_atomic(config_path, toml.data(), toml.size());
   }
 
   TrainSummary sum;

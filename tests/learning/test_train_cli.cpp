@@ -76,6 +76,16 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("another observation layout"), std::string::npos) << e.what();
   }
+  // A resume with a larger --steps goes on to it and records it, so a later --resume
+  // continues to the same end.
+  const CommandResult more = run_skyrelay("--no-progress --threads 1 train --resume " + (dir / "part").string() +
+                                          " --steps 400 --stop-after-steps 350");
+  ASSERT_EQ(more.exit_code, 0) << more.output;
+  EXPECT_EQ(rl::load_run_config(dir / "part").steps, 400);
+  const CommandResult last = run_skyrelay("--no-progress --threads 1 train --resume " + (dir / "part").string());
+  ASSERT_EQ(last.exit_code, 0) << last.output;
+  EXPECT_NE(last.output.find("resuming at step 350"), std::string::npos) << last.output;
+  EXPECT_EQ(encoders::Checkpoint::read(dir / "part" / "cql.ckpt", "cql", rl::kCqlFormatVersion).meta("steps"), "400");
 }
 
 TEST(TrainCli, RawRunUsesTheFullObservation) {
