@@ -465,7 +465,7 @@ CsfubCache CsfubCache::load(const std::filesystem::path& path, const RelayWorld&
                      " bytes, header says " + std::to_string(std::uint64_t{h.header_bytes} + h.payload_bytes) + ")");
   const std::string expect = key_for(world);
   if (hex_of(h.key_hex) != expect)
-    throw InputError(name + ": CS-FUB cache was built for another scenario, terrain or skyrelay version (key " +
+    throw InputError(name + ": CS-FUB cache was built for another scenario, terrain or skyrelay build (key " +
                      hex_of(h.key_hex).substr(0, 12) + ", scenario '" + world.scenario().name + "' needs " +
                      expect.substr(0, 12) + "); rerun 'skyrelay csfub precompute'");
   c.grid_ = CandidateGrid::from_scenario(world.scenario(), world.region());

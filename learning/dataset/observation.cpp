@@ -336,7 +336,7 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
                      " bytes, header says " + std::to_string(sizeof h + h.payload_bytes) + ")");
   const std::string want = key_for(world, c), have(h.key_hex, 64);
   if (have != want)
-    throw InputError(name + ": observation cache was built for another scenario, terrain or observation config (key " +
+    throw InputError(name + ": observation cache was built for another scenario, terrain, observation config or skyrelay build (key " +
                      have.substr(0, 12) + ", scenario '" + world.scenario().name + "' needs " + want.substr(0, 12) +
                      "); delete it or pass another --obs-cache");
   const std::string_view payload(bytes.data() + sizeof h, h.payload_bytes);
