@@ -15,6 +15,9 @@ const std::string& software_id() {
 
 Provenance::Provenance(std::string format) : format_(std::move(format)), software_(software_id()) {}
 
+Provenance::Provenance(std::string format, std::string software)
+    : format_(std::move(format)), software_(std::move(software)) {}
+
 Provenance& Provenance::add_hash(std::string role, std::string sha256_hex) {
   inputs_.emplace_back(std::move(role), std::move(sha256_hex));
   return *this;

@@ -18,7 +18,11 @@ const std::string& software_id();
 class Provenance {
  public:
   /// `format` names the artefact's layout and its version, e.g. "skyrelay-csfub-cache 2".
+  /// The software is the running build's software_id().
   explicit Provenance(std::string format);
+  /// The same with the software given: for a stamp that describes an existing artefact by
+  /// what its writer recorded, so that it does not change with the build that reads it.
+  Provenance(std::string format, std::string software);
 
   /// Adds an input by the SHA-256 of its content (lower-case hex), under `role`.
   Provenance& add_hash(std::string role, std::string sha256_hex);
@@ -27,7 +31,7 @@ class Provenance {
   Provenance& add_text(std::string role, const std::string& canonical_text);
 
   [[nodiscard]] const std::string& format() const { return format_; }
-  /// The software recorded (the running build's software_id()).
+  /// The software recorded (by default the running build's software_id()).
   [[nodiscard]] const std::string& software() const { return software_; }
   [[nodiscard]] const std::vector<std::pair<std::string, std::string>>& inputs() const { return inputs_; }
 

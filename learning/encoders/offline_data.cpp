@@ -82,7 +82,11 @@ OfflineData read_offline_data(const std::filesystem::path& path, Progress* progr
 }
 
 Provenance dataset_stamp(const dataset::DatasetInfo& info) {
-  Provenance p(std::string(dataset::kDatasetFormatName) + " " + std::to_string(info.format_version));
+  // The dataset as its writer recorded it (its own stamp, with the writer's build, is in
+  // provenance_json): the key must not change with the build that reads it, or every
+  // rebuild would refuse to resume a run.
+  Provenance p(std::string(dataset::kDatasetFormatName) + " " + std::to_string(info.format_version),
+               "skyrelay " + info.skyrelay_version);
   p.add_text("config", info.config_toml);
   p.add_text("observation_layout", info.layout_json);
   p.add_text("provenance", info.provenance_json);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/provenance.h"
 #include "encoders/checkpoint.h"
 #include "encoders/encoder.h"
 #include "encoders/random.h"
@@ -224,6 +225,16 @@ TEST(Checkpoint, RefusesASectionWhoseBytesDisagreeWithItsShape) {
       EXPECT_NE(std::string(e.what()).find("section 'out.bias'"), std::string::npos) << e.what();
     }
   }
+}
+
+// The dataset's stamp (what resumes and the encoded-dataset cache compare) records the
+// writer's version from the file, not the reading build's software id, which changes with
+// every rebuild of the engine's sources.
+TEST_F(RealData, DatasetStampDoesNotDependOnTheReadingBuild) {
+  const Provenance p = dataset_stamp(data_->info);
+  EXPECT_EQ(p.software(), "skyrelay " + data_->info.skyrelay_version);
+  EXPECT_NE(p.software(), software_id());
+  EXPECT_EQ(p.key(), dataset_stamp(data_->info).key());
 }
 
 TEST_F(RealData, CheckpointRoundTripsAndRejectsBadFiles) {
