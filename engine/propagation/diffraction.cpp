@@ -220,18 +220,26 @@ LinearEdge max_nu_on_subpath(const LinearProfile& p, double sa, double ha, doubl
     const double q = sigma * (1.0 - sigma), dq = 1.0 - 2.0 * sigma, ds = sigma_n - sigma;
     return 2.0 * (c_n - c) * q - c * dq * ds > 0.0;  // (2 c' q - c q') ds, the sign of key's change
   };
+  // Whether key rises from breakpoint i on side dir (+1 towards the rx end, -1 towards the
+  // tx end). Breakpoints at the same place with the same height (a mesh vertex crossed by
+  // several lines) are passed over; one at the same place but higher or lower (a vertical
+  // step) decides by its clearance; then the piece to the next breakpoint decides, or at
+  // the sub-path's end the principal edge (c = 0 there), and a terminal not at all.
+  auto rises_on_side = [&](std::size_t i, double sigma, double c, int dir) {
+    constexpr double kSameHeight_m = 1e-6;
+    for (std::size_t j = i;;) {
+      if (dir > 0 ? j + 1 >= i1 : j <= i0) {
+        const bool edge = edge_end == (dir > 0 ? EdgeEnd::kRight : EdgeEnd::kLeft);
+        return edge && rises_towards(sigma, c, dir > 0 ? 1.0 : 0.0, 0.0);
+      }
+      j = dir > 0 ? j + 1 : j - 1;
+      if (p.s[j] != p.s[i]) return rises_towards(sigma, c, sigma_of(j), clearance_of(j));
+      const double cj = clearance_of(j);
+      if (std::abs(cj - c) > kSameHeight_m) return cj > c;
+    }
+  };
   auto local_maximum = [&](std::size_t i, double sigma, double c) {
-    std::size_t r = i + 1;
-    while (r < i1 && !(p.s[r] > p.s[i])) ++r;  // past breakpoints at the same place
-    if (r < i1 ? rises_towards(sigma, c, sigma_of(r), clearance_of(r))
-               : edge_end == EdgeEnd::kRight && rises_towards(sigma, c, 1.0, 0.0))
-      return false;
-    std::size_t l = i;
-    while (l > i0 && !(p.s[l - 1] < p.s[i])) --l;
-    if (l > i0 ? rises_towards(sigma, c, sigma_of(l - 1), clearance_of(l - 1))
-               : edge_end == EdgeEnd::kLeft && rises_towards(sigma, c, 0.0, 0.0))
-      return false;
-    return true;
+    return !rises_on_side(i, sigma, c, +1) && !rises_on_side(i, sigma, c, -1);
   };
   // Pass 1: breakpoints.
   for (std::size_t i = i0; i < i1; ++i) {

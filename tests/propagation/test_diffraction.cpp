@@ -314,14 +314,16 @@ TEST(LinearProfile, DeygoutIgnoresCrossingsOnThePrincipalCrestsFlank) {
   ASSERT_EQ(base.edge_count, 1);  // the flanks are straight: no sub-path edge on either side
   for (const double from_crest_m : {400.0, 10.0, 1.0, 0.01}) {
     for (const int side : {-1, 1}) {
-      std::vector<double> s2 = s, h2 = h;
-      const double at = 0.5 + side * from_crest_m / d_m;
-      const auto pos = std::lower_bound(s2.begin(), s2.end(), at) - s2.begin();
-      s2.insert(s2.begin() + pos, at);
-      h2.insert(h2.begin() + pos, 60.0 * (1.0 - from_crest_m / 1000.0));  // on the flank's line
-      const auto r = linear_profile_diffraction({d_m, 100.0, 1.5, s2, h2}, 2.0, 3);
-      EXPECT_EQ(r.edge_count, 1) << from_crest_m << " m, side " << side;
-      EXPECT_NEAR(r.loss_db, base.loss_db, 1e-9) << from_crest_m << " m, side " << side;
+      for (const int copies : {1, 3}) {  // 3: a mesh vertex, crossed by a column, a row and a diagonal
+        std::vector<double> s2 = s, h2 = h;
+        const double at = 0.5 + side * from_crest_m / d_m;
+        const auto pos = std::lower_bound(s2.begin(), s2.end(), at) - s2.begin();
+        s2.insert(s2.begin() + pos, copies, at);
+        h2.insert(h2.begin() + pos, copies, 60.0 * (1.0 - from_crest_m / 1000.0));  // on the flank's line
+        const auto r = linear_profile_diffraction({d_m, 100.0, 1.5, s2, h2}, 2.0, 3);
+        EXPECT_EQ(r.edge_count, 1) << from_crest_m << " m, side " << side << ", copies " << copies;
+        EXPECT_NEAR(r.loss_db, base.loss_db, 1e-9) << from_crest_m << " m, side " << side << ", copies " << copies;
+      }
     }
   }
   // With an 80 m crest at 5 km, a 95 m ridge at 2.5 km (5 m above the tx-crest chord) is
@@ -339,6 +341,17 @@ TEST(LinearProfile, DeygoutIgnoresCrossingsOnThePrincipalCrestsFlank) {
   const auto sampled = deygout_diffraction({d_m, 100.0, 1.5, dist_m, h}, 2.0, 3);
   EXPECT_NEAR(two.loss_db, sampled.loss_db, 1e-9);
   EXPECT_GT(two.loss_db, linear_profile_diffraction({d_m, 100.0, 1.5, s, h}, 2.0, 1).loss_db + 5.0);
+  // A ridge 2 m below the tx-crest chord (88 m at 2.5 km) is still a sub-path edge, with
+  // -0.78 < nu < 0, as in the sampled construction: the filter keeps local maxima below
+  // the chord too.
+  h[2] = 88.0;
+  const auto below = linear_profile_diffraction({d_m, 100.0, 1.5, s, h}, 2.0, 3);
+  ASSERT_EQ(below.edge_count, 2);
+  EXPECT_NEAR(below.edges[1].distance_m, 2500.0, 1e-6);
+  EXPECT_NEAR(below.edges[1].clearance_m, -2.0, 1e-9);
+  EXPECT_LT(below.edges[1].nu, 0.0);
+  EXPECT_GT(below.edges[1].nu, -0.78);
+  EXPECT_NEAR(below.loss_db, deygout_diffraction({d_m, 100.0, 1.5, dist_m, h}, 2.0, 3).loss_db, 1e-9);
 }
 
 TEST(LinearProfile, RejectsBadProfiles) {
