@@ -1,5 +1,7 @@
 #include "rl/learned_policy.h"
 
+#include <algorithm>
+
 #include "core/error.h"
 #include "core/hash.h"
 #include "encoders/offline_data.h"
@@ -38,6 +40,10 @@ int LearnedPolicy::act(std::span<const float> observation) {
   encoder_->encode(observation.data(), 1, latent_.data());
   if (encoder_->kind() == encoders::EncoderKind::kRaw) {
     // Training keeps standardised raw states in float16 (train.cpp): act on the same values.
+    // A value the training data never reached may lie beyond float16's range: it saturates
+    // at the largest finite half instead of becoming infinite (and the Q-values NaN).
+    constexpr float kHalfMax = 65504.0f;
+    for (float& z : latent_) z = std::clamp(z, -kHalfMax, kHalfMax);
     encoders::floats_to_halves(latent_.data(), latent_.size(), halves_.data());
     encoders::halves_to_floats(halves_.data(), halves_.size(), latent_.data());
   }

@@ -145,11 +145,27 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     if (resume_ckpt->meta("dataset_stamp_key") != stamp.key())
       throw InputError(cql_path.string() + ": written for another dataset than " + c.data + " (dataset stamp " +
                        resume_ckpt->meta("dataset_stamp_key").substr(0, 12) + ", the file has " + stamp.key().substr(0, 12) + ")");
+    if (fs::exists(encoder_path) && resume_ckpt->meta("encoder_key") != sha256_file_hex(encoder_path))
+      throw InputError(cql_path.string() + ": written with another encoder than " + encoder_path.string());
+    const long long done = std::stoll(resume_ckpt->meta("steps"));
+    if (c.steps < done)
+      throw InputError("--steps " + std::to_string(c.steps) + ": the run in " + dir.string() + " has done " +
+                       std::to_string(done) + " steps already");
   }
   const std::vector<Transition> trans = transitions_of(data);
   if (trans.empty()) throw InputError(c.data + ": no transition has a next observation (episodes of one step?)");
 
   std::error_code ec;
+  // A fresh run folder that an error leaves before the first CQL step is removed again, so
+  // that a bad input leaves nothing behind (ERRORS.md, "Training").
+  struct FolderGuard {
+    fs::path dir;
+    ~FolderGuard() {
+      std::error_code ignored;
+      if (!dir.empty()) fs::remove_all(dir, ignored);
+    }
+  } guard;
+  if (!o.resume && !fs::exists(dir)) guard.dir = dir;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir.string() + ": cannot create the run folder (" + ec.message() + ")");
   {
@@ -239,6 +255,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   truncate_csv(csv_path, step);
   std::ofstream csv(csv_path, std::ios::app);
   sum.start_step = step;
+  guard.dir.clear();  // from here on the folder is a run: stopped, it resumes
 
   auto checkpoint = [&] {
     Checkpoint k("cql", kCqlFormatVersion);

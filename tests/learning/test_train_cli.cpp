@@ -76,6 +76,16 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("another observation layout"), std::string::npos) << e.what();
   }
+  {  // and by the command, before it opens the world: exit 2, one line, no output
+    const fs::path moved = dir / "other-layout.h5";
+    fs::copy_file(small_dataset(), moved);
+    dataset::h5::File::open(moved, true).set_string_attr("observation_layout", d.info.layout_json + " ");
+    const CommandResult ev = run_skyrelay("--no-progress evaluate --run " + (dir / "full").string() + " --data " +
+                                          moved.string() + " --episodes 1 --steps 5 --out " + (dir / "e.json").string());
+    EXPECT_EQ(ev.exit_code, 2) << ev.output;
+    EXPECT_NE(ev.output.find("another observation layout"), std::string::npos) << ev.output;
+    EXPECT_FALSE(fs::exists(dir / "e.json"));
+  }
   // A resume with a larger --steps goes on to it and records it, so a later --resume
   // continues to the same end.
   const CommandResult more = run_skyrelay("--no-progress --threads 1 train --resume " + (dir / "part").string() +
@@ -137,6 +147,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"TrainDatasetWrongVersion", "train --data " + (dir / "v99.h5").string() + " --repr pca --steps 5 --out " + (dir / "x").string(),
        "v99\\.h5: dataset format version 99, this skyrelay reads 1"},
       {"TrainRunExists", train_args(dir / "good", "", 10), "good: holds a run already; pass --resume"},
+      {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
+       "--steps 5: the run in .*good has done 10 steps already"},
   };
   for (const Case& c : cases) {
     const CommandResult r = run_skyrelay("--no-progress " + c.args);
