@@ -76,8 +76,8 @@ class CsfubCache {
   /// Seconds the compute took (0 for a loaded cache).
   [[nodiscard]] double compute_seconds() const { return compute_s_; }
 
-  /// The provenance stamp of a cache for `world`: the cache format version, the skyrelay
-  /// version, the scenario's cache key text (csfub_cache_key_text) and the terrain's
+  /// The provenance stamp of a cache for `world`: the cache format version, the build's
+  /// software_id(), the scenario's cache key text (csfub_cache_key_text) and the terrain's
   /// content hash.
   static Provenance provenance_for(const RelayWorld& world);
   /// The key a cache for `world` must carry: provenance_for(world).key().

@@ -94,7 +94,7 @@ class ObservationCache {
                                           bool* reused = nullptr);
   /// Writes the cache atomically (temp file + rename).
   void save(const std::filesystem::path& path) const;
-  /// Hex SHA-256 of the format version, kVersion, the scenario's CS-FUB cache key text,
+  /// Hex SHA-256 of the format version, software_id(), the scenario's CS-FUB cache key text,
   /// the terrain hash and the observation parameters the rasters depend on.
   static std::string key_for(const RelayWorld& world, const ObservationConfig& c);
 
