@@ -34,6 +34,20 @@ void LearnedPolicy::check_dataset(const dataset::DatasetInfo& info) const {
 int LearnedPolicy::act(std::span<const float> observation, const dataset::PolicyState&) { return act(observation); }
 
 int LearnedPolicy::act(std::span<const float> observation) {
+  encode(observation);
+  int action = 0;
+  cql_->greedy(latent_.data(), 1, &action);
+  return action;
+}
+
+std::array<float, kActionCount> LearnedPolicy::q_values(std::span<const float> observation) {
+  encode(observation);
+  std::array<float, kActionCount> q{};
+  cql_->q_values(latent_.data(), 1, q.data());
+  return q;
+}
+
+void LearnedPolicy::encode(std::span<const float> observation) {
   if (observation.size() != encoder_->input_dim())
     throw InputError("observation of " + std::to_string(observation.size()) + " values, the policy's encoder expects " +
                      std::to_string(encoder_->input_dim()));
@@ -47,9 +61,6 @@ int LearnedPolicy::act(std::span<const float> observation) {
     encoders::floats_to_halves(latent_.data(), latent_.size(), halves_.data());
     encoders::halves_to_floats(halves_.data(), halves_.size(), latent_.data());
   }
-  int action = 0;
-  cql_->greedy(latent_.data(), 1, &action);
-  return action;
 }
 
 }  // namespace skyrelay::rl

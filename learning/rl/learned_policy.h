@@ -1,6 +1,7 @@
 #pragma once
 // A trained run as a Policy (learning/dataset/policy.h): encode the observation with the
 // run's frozen encoder, then the greedy action of its Q-network.
+#include <array>
 #include <filesystem>
 #include <memory>
 
@@ -22,6 +23,8 @@ class LearnedPolicy final : public dataset::Policy {
   int act(std::span<const float> observation, const dataset::PolicyState& state) override;
   /// The same, without a simulator state.
   int act(std::span<const float> observation);
+  /// The Q-values of the 27 actions for an observation (what act() takes the argmax of).
+  std::array<float, kActionCount> q_values(std::span<const float> observation);
 
   [[nodiscard]] const encoders::Encoder& encoder() const { return *encoder_; }
   /// InputError unless the dataset `info` describes has the observation dimension and
@@ -29,6 +32,8 @@ class LearnedPolicy final : public dataset::Policy {
   void check_dataset(const dataset::DatasetInfo& info) const;
 
  private:
+  /// The observation's state as the Q-network saw it in training, into latent_.
+  void encode(std::span<const float> observation);
   std::string name_;
   std::filesystem::path encoder_path_;
   std::unique_ptr<encoders::Encoder> encoder_;

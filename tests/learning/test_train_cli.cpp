@@ -2,6 +2,7 @@
 // uninterrupted one), the learned policy, and every bad input of ERRORS.md ("Training").
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -105,6 +106,24 @@ TEST(TrainCli, RawRunUsesTheFullObservation) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("state dim 5136"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "raw" / "encoded.ckpt"));
+  // The policy's Q-values are the network's on the standardised observation rounded to
+  // float16, the values it trained on, not on the float32 standardisation.
+  rl::LearnedPolicy policy(dir / "raw");
+  const encoders::OfflineData d = encoders::read_offline_data(small_dataset());
+  const std::size_t dim = d.observations.cols;
+  std::vector<float> row(dim), z(dim), z16(dim);
+  std::vector<std::uint16_t> halves(dim);
+  d.observations.rows_to_float(7, 1, row.data());
+  encoders::load_encoder(dir / "raw" / "encoder.ckpt")->encode(row.data(), 1, z.data());
+  encoders::floats_to_halves(z.data(), dim, halves.data());
+  encoders::halves_to_floats(halves.data(), dim, z16.data());
+  rl::DiscreteCql cql(rl::load_run_config(dir / "raw").cql, dim, 0);
+  cql.load_state(encoders::Checkpoint::read(dir / "raw" / "cql.ckpt", "cql", rl::kCqlFormatVersion));
+  std::array<float, rl::kActionCount> q16{}, q32{};
+  cql.q_values(z16.data(), 1, q16.data());
+  cql.q_values(z.data(), 1, q32.data());
+  EXPECT_EQ(policy.q_values(row), q16);
+  EXPECT_NE(q16, q32);  // the rounding reaches the Q-values, so the first check can fail
 }
 
 struct Case {
