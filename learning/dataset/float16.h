@@ -7,6 +7,11 @@
 
 namespace skyrelay::dataset {
 
+/// The largest finite binary16 value.
+inline constexpr float kHalfMax = 65504.0f;
+/// False for the binary16 infinities and NaNs (all exponent bits set).
+inline constexpr bool half_is_finite(std::uint16_t h) { return (h & 0x7c00u) != 0x7c00u; }
+
 /// float32 -> binary16, round to nearest, ties to even; overflow gives +-inf, NaN stays
 /// NaN (quiet), values below the smallest subnormal (2^-24) round to signed zero.
 inline std::uint16_t half_from_float(float f) {

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/hash.h"
+#include "dataset/float16.h"
 #include "encoders/offline_data.h"
 #include "rl/train.h"
 
@@ -56,8 +57,7 @@ void LearnedPolicy::encode(std::span<const float> observation) {
     // Training keeps standardised raw states in float16 (train.cpp): act on the same values.
     // A value the training data never reached may lie beyond float16's range: it saturates
     // at the largest finite half instead of becoming infinite (and the Q-values NaN).
-    constexpr float kHalfMax = 65504.0f;
-    for (float& z : latent_) z = std::clamp(z, -kHalfMax, kHalfMax);
+    for (float& z : latent_) z = std::clamp(z, -dataset::kHalfMax, dataset::kHalfMax);
     encoders::floats_to_halves(latent_.data(), latent_.size(), halves_.data());
     encoders::halves_to_floats(halves_.data(), halves_.size(), latent_.data());
   }

@@ -13,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "dataset/float16.h"
 #include "encoders/offline_data.h"
 #include "encoders/random.h"
 #include "rl/compute.h"
@@ -33,11 +34,20 @@ void validate_train_config(const TrainConfig& c) {
 
 std::string train_config_toml(const TrainConfig& c) { return config::to_toml(c, "skyrelay train: resolved config"); }
 
+namespace {
+
+/// A file's whole content ("" when it does not exist).
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
 TrainConfig load_run_config(const fs::path& run_dir) {
   const fs::path p = run_dir / "config.toml";
   if (!fs::exists(p)) throw InputError(run_dir.string() + ": not a training run (no config.toml)");
-  std::ifstream in(p);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = file_text(p);
   TrainConfig c;
   config::parse_toml(c, text, p.string());
   validate_train_config(c);
@@ -139,13 +149,15 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
       throw InputError(encoder_name + ": a " + std::string(encoders::encoder_kind_name(encoder->kind())) +
                        " encoder, the run uses --repr " + c.encoder.repr);
   }
+  // The run's own encoder file, hashed once (empty until one is saved below).
+  std::string encoder_key = fs::exists(encoder_path) ? sha256_file_hex(encoder_path) : std::string();
   std::unique_ptr<Checkpoint> resume_ckpt;
   if (o.resume && fs::exists(cql_path)) {
     resume_ckpt = std::make_unique<Checkpoint>(Checkpoint::read(cql_path, "cql", kCqlFormatVersion));
     if (resume_ckpt->meta("dataset_stamp_key") != stamp.key())
       throw InputError(cql_path.string() + ": written for another dataset than " + c.data + " (dataset stamp " +
                        resume_ckpt->meta("dataset_stamp_key").substr(0, 12) + ", the file has " + stamp.key().substr(0, 12) + ")");
-    if (fs::exists(encoder_path) && resume_ckpt->meta("encoder_key") != sha256_file_hex(encoder_path))
+    if (!encoder_key.empty() && resume_ckpt->meta("encoder_key") != encoder_key)
       throw InputError(cql_path.string() + ": written with another encoder than " + encoder_path.string());
     const long long done = std::stoll(resume_ckpt->meta("steps"));
     if (c.steps < done)
@@ -172,12 +184,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     // The resolved config beside the checkpoints; a resume given another --steps or --data
     // updates it, so that a later --resume continues to the same end.
     const std::string toml = train_config_toml(c);
-    std::string old;
-    if (fs::exists(config_path)) {
-      std::ifstream in(config_path, std::ios::binary);
-      old.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    if (old != toml) write_file_atomic(config_path, toml.data(), toml.size());
+    if (file_text(config_path) != toml) write_file_atomic(config_path, toml.data(), toml.size());
   }
 
   TrainSummary sum;
@@ -188,8 +195,10 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     sum.encoder_fitted = true;
     encoder->set_origin({data.info.layout_json, stamp.key(), stamp.json()});
   }
-  if (!fs::exists(encoder_path)) encoder->save(encoder_path);
-  const std::string encoder_key = sha256_file_hex(encoder_path);
+  if (encoder_key.empty()) {
+    encoder->save(encoder_path);
+    encoder_key = sha256_file_hex(encoder_path);
+  }
 
   // The states CQL trains on.
   StateTable states;
@@ -206,7 +215,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
       std::uint16_t* out = states.half.bits.data() + r * states.dim;
       encoders::floats_to_halves(z.data(), states.dim, out);
       for (std::size_t f = 0; f < states.dim; ++f)
-        if ((out[f] & 0x7C00u) == 0x7C00u)  // all exponent bits: infinity (or NaN)
+        if (!dataset::half_is_finite(out[f]))
           throw InputError(c.data + ": row " + std::to_string(r) + ", feature " + std::to_string(f) +
                            " standardises to " + std::to_string(z[f]) +
                            ", beyond float16's range; fit the raw encoder on every row");
