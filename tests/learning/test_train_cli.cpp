@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "dataset/hdf5_file.h"
 #include "encoders/checkpoint.h"
+#include "encoders/encoder.h"
 #include "encoders/offline_data.h"
 #include "learning_fixtures.h"
 #include "rl/learned_policy.h"
@@ -152,6 +153,41 @@ TEST(TrainCli, BadInputFailsCleanly) {
     f.set_int_attr("format_version", 99);
     f.close();
   }
+  // A raw encoder fitted on the dataset, and a copy of the dataset in which one row holds
+  // a value that this encoder standardises beyond float16's range (a row the fitting
+  // sample missed, as with --fit-rows): the feature with the smallest spread, set to
+  // float16's largest value on the side away from its mean.
+  const std::size_t bad_row = 3;
+  std::size_t bad_feature = 0;
+  {
+    const encoders::OfflineData d = encoders::read_offline_data(data);
+    const std::size_t dim = d.info.observation_dim;
+    encoders::EncoderConfig ec;
+    ec.repr = "raw";
+    const auto raw = encoders::make_encoder(ec, dim, 1);
+    raw->fit(d.observations, nullptr);
+    const Provenance stamp = encoders::dataset_stamp(d.info);
+    raw->set_origin({d.info.layout_json, stamp.key(), stamp.json()});
+    raw->save(dir / "raw.ckpt");
+    std::vector<float> zeros(dim, 0.f), ones(dim, 1.f), z0(dim), z1(dim);
+    raw->encode(zeros.data(), 1, z0.data());
+    raw->encode(ones.data(), 1, z1.data());  // z1 - z0 = 1 / scale per feature
+    for (std::size_t j = 0; j < dim; ++j)
+      if (z1[j] - z0[j] > z1[bad_feature] - z0[bad_feature]) bad_feature = j;
+    const float inv = z1[bad_feature] - z0[bad_feature];
+    const float x = z0[bad_feature] < 0.f ? 65504.f : -65504.f;  // away from the mean
+    const float z = z0[bad_feature] + x * inv;
+    ASSERT_GT(std::abs(z), 65520.f) << "no feature standardises beyond float16's range";
+    fs::copy_file(data, dir / "wide.h5");
+    auto f = dataset::h5::File::open(dir / "wide.h5", true);
+    const dataset::h5::Id f16 = dataset::h5::float16_type();
+    auto obs = dataset::h5::Column::open(f, dataset::h5::ColumnSpec{"observations", f16.get(), {dim}, 1, 0});
+    std::vector<std::uint16_t> row(dim);
+    obs.read_rows(bad_row, 1, f16.get(), row.data());
+    encoders::floats_to_halves(&x, 1, &row[bad_feature]);
+    obs.write_rows(bad_row, 1, row.data());
+    f.close();
+  }
   const std::string common = "train --data " + data + " --steps 5 ";
   const Case cases[] = {
       {"TrainObservationDimMismatch",
@@ -166,6 +202,11 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"TrainDatasetWrongVersion", "train --data " + (dir / "v99.h5").string() + " --repr pca --steps 5 --out " + (dir / "x").string(),
        "v99\\.h5: dataset format version 99, this skyrelay reads 1"},
       {"TrainRunExists", train_args(dir / "good", "", 10), "good: holds a run already; pass --resume"},
+      {"TrainRawBeyondFloat16",
+       "train --data " + (dir / "wide.h5").string() + " --repr raw --encoder " + (dir / "raw.ckpt").string() +
+           " --steps 5 --out " + (dir / "x").string(),
+       "wide\\.h5: row " + std::to_string(bad_row) + ", feature " + std::to_string(bad_feature) +
+           " standardises to .*, beyond float16's range; fit the raw encoder on every row"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
