@@ -63,7 +63,8 @@ void add_prepare(CLI::App& terrain) {
                   "Data folder holding the default inputs (default: $SKYRELAY_DATA, then assets/data, then "
                   "../shared/assets/ireland beside the checkout)");
   cmd->add_option("--dem", st->dems,
-                  std::string("DEM raster or directory of DEM tiles, any GDAL format and CRS; repeat for several "
+                  std::string("DEM raster, or directory of DEM tiles sharing one CRS and pixel size; any GDAL "
+                              "format and CRS; repeat for several (where several have data, the finest wins) "
                               "(default: the data folder's ") +
                       kDefaultShannonDem + " and " + kDefaultGebcoDem + ")");
   cmd->add_option("--landcover", st->landcover,

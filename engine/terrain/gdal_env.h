@@ -3,9 +3,10 @@
 
 namespace skyrelay {
 
-/// Registers GDAL's drivers once, silences GDAL's own error printing (skyrelay turns
-/// GDAL failures into typed errors at each call site), and disables .aux.xml sidecars
-/// so outputs are single self-describing files. Safe to call many times.
+/// Registers GDAL's drivers once and silences GDAL's own error printing (skyrelay turns
+/// GDAL failures into typed errors at each call site). GDAL's .aux.xml sidecars stay on,
+/// so an input's georeferencing or nodata held in one is read; skyrelay's GeoTIFFs hold
+/// all their metadata themselves and leave none. Safe to call many times.
 void ensure_gdal_ready();
 
 /// The last GDAL error message, or "" (for composing InputError messages).

@@ -133,7 +133,31 @@ gdal::DatasetPtr open_dem(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_directory(path, ec)) return gdal::open_raster(path, true);
   const auto files = tile_files(path);
-  for (const auto& f : files) gdal::open_raster(f, true);  // one-line error for a bad tile
+  // GDALBuildVRT skips a tile in another CRS, and resamples tiles of several pixel sizes
+  // to their average one with nearest neighbour: a folder's tiles must share both.
+  double gt0[6] = {};
+  std::unique_ptr<OGRSpatialReference> srs0;
+  for (const auto& f : files) {
+    gdal::DatasetPtr ds = gdal::open_raster(f, true);  // one-line error for a bad tile
+    double gt[6];
+    ds->GetGeoTransform(gt);
+    const OGRSpatialReference* srs = ds->GetSpatialRef();
+    if (!srs0) {
+      srs0 = std::make_unique<OGRSpatialReference>(*srs);
+      std::copy(gt, gt + 6, gt0);
+      continue;
+    }
+    const std::string tail = "; a folder's tiles must share their CRS and pixel size (pass other tiles as their own --dem)";
+    if (!srs->IsSame(srs0.get()))
+      throw InputError(f.string() + ": its CRS differs from that of " + files.front().filename().string() +
+                       " in the same tile folder" + tail);
+    auto differs = [](double a, double b) { return std::abs(a - b) > 1e-9 * std::max(std::abs(a), std::abs(b)); };
+    if (differs(gt[1], gt0[1]) || differs(gt[5], gt0[5]) || gt[2] != 0.0 || gt[4] != 0.0 || gt0[2] != 0.0 ||
+        gt0[4] != 0.0)
+      throw InputError(f.string() + ": pixel size " + fmt_num(gt[1]) + " x " + fmt_num(-gt[5]) + ", " +
+                       files.front().filename().string() + " in the same tile folder has " + fmt_num(gt0[1]) + " x " +
+                       fmt_num(-gt0[5]) + tail);
+  }
   std::vector<std::string> names;
   for (const auto& f : files) names.push_back(f.string());
   std::vector<const char*> cnames;
@@ -407,7 +431,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   s.source.assign(n, kNoDemSource);
   for (const auto& d : dems) s.source_names.push_back(d.input->path.filename().string());
 
-  std::size_t no_dem = 0, ocean = 0;
+  std::size_t no_dem = 0, ocean = 0, land_void = 0, first_void = 0;
   std::set<long> missing_codes;
   for (std::size_t i = 0; i < n; ++i) {
     float z = 0.0f;
@@ -419,9 +443,12 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
         break;
       }
     }
-    if (s.source[i] == kNoDemSource) ++no_dem;
     const float m = mask[i];
     const bool is_ocean = std::isfinite(m) && std::lround(m) == 0;
+    if (s.source[i] == kNoDemSource) {
+      ++no_dem;
+      if (!is_ocean && land_void++ == 0) first_void = i;
+    }
     const bool is_inland_water = std::isfinite(m) && std::lround(m) == 2;
     if (is_ocean) {
       z = 0.0f;
@@ -461,8 +488,18 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                      fmt_num(grid.south_m()) + "-" + fmt_num(grid.north_m) + " (EPSG:" + std::to_string(o.epsg) +
                      ") lies outside all DEM data (" + names + ")");
   }
+  if (land_void > 0) {
+    // A DEM's nodata void (or the edge of its data) on land: 0 m there would be a pit.
+    std::string names;
+    for (const auto* in : dem_inputs) names += (names.empty() ? "" : ", ") + in->path.string();
+    const Point2 p = grid.itm_from_cell(static_cast<int>(first_void % static_cast<std::size_t>(grid.cols)),
+                                        static_cast<int>(first_void / static_cast<std::size_t>(grid.cols)));
+    throw InputError(names + ": " + std::to_string(land_void) + " cells that the land mask does not mark as ocean " +
+                     "have no DEM value (nodata voids, or outside every DEM), the first at E " + fmt_num(p.e_m) +
+                     ", N " + fmt_num(p.n_m) + "; add a DEM that covers them (a coarser --dem fills a finer one's voids)");
+  }
   if (no_dem > 0)
-    spdlog::warn("terrain: {} of {} cells lie outside every DEM; set to 0 m with source {}", no_dem, n,
+    spdlog::info("terrain: {} ocean cells lie outside every DEM; set to 0 m with source {}", no_dem,
                  static_cast<int>(kNoDemSource));
 
   // Provenance metadata.
@@ -476,7 +513,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                         fmt_num(grid.north_m);
   md["SKYRELAY_BANDS"] = "1 elevation_m (m AMSL, ocean clamped to 0); 2 landcover_class (0 water, 1 open, "
                          "2 sparse_vegetation, 3 dense_vegetation, 4 built_up); 3 dem_source (index of "
-                         "SKYRELAY_DEM_SOURCE_<i>, 255 = no DEM, 0 m)";
+                         "SKYRELAY_DEM_SOURCE_<i>, 255 = no DEM, ocean, 0 m)";
   md["SKYRELAY_FUSION"] = "DEMs by priority, finest native cell first; the first valid value wins. Finer-than-grid "
                           "DEMs average-resampled, coarser ones cubic (GDALWarp). Ocean (land mask 0) set to 0 m.";
   md["SKYRELAY_LANDCOVER_RULE"] = "modal land-cover code per cell (GDALWarp mode) mapped by the class table; ocean, "

@@ -9,7 +9,8 @@
 // - land cover takes the modal code per cell ("mode") and is mapped through a CSV class
 //   table; the land/ocean mask ("mode" too) sets ocean cells to water at 0 m and inland
 //   water (mask value 2) to water; land-cover nodata becomes water;
-// - cells no DEM covers get 0 m and source index kNoDemSource.
+// - ocean cells no DEM covers get 0 m and source index kNoDemSource; any other cell without
+//   a DEM value (a nodata void, or land beyond the DEMs' edge) is an InputError.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -28,7 +29,7 @@ inline constexpr const char* kDefaultLandcover = "landcover_clc2018_ireland_src.
 inline constexpr const char* kDefaultLandmask = "landmask_gshhg_f_ireland_15s.tif";
 /// Default land-cover class table, relative to the source tree.
 inline constexpr const char* kDefaultClassTable = "assets/clc_to_class.csv";
-/// Band-3 value of cells that no DEM covers (their elevation is set to 0 m).
+/// Band-3 value of ocean cells that no DEM covers (their elevation is set to 0 m).
 inline constexpr std::uint8_t kNoDemSource = 255;
 /// Version of the stack layout and of the cache key; bump when either changes.
 inline constexpr const char* kTerrainFormatVersion = "skyrelay-terrain-2";

@@ -191,11 +191,12 @@ TEST(TerrainFusion, UnknownLandCoverCodeIsABadInputNamingCodeAndFile) {
   }
 }
 
-TEST(TerrainFusion, ExtentCrossingTheDataEdgeFillsUncoveredCellsWithZero) {
+TEST(TerrainFusion, ExtentCrossingTheDataEdgeFillsUncoveredOceanWithZero) {
   TinyWorld w;
   RasterSpec half;
   half.cols = 8;  // covers target columns 0 and 1 only
   w.add_dem("west.tif", half, value_1);
+  w.set_landmask([](int c, int) { return c < 8 ? 1.0 : 0.0; });  // the sea beyond the DEM's edge
   const TerrainStack s = prepare_terrain(w.options);
   for (int r = 0; r < 4; ++r) {
     EXPECT_EQ(s.source[s.grid.index(1, r)], 0);
@@ -204,6 +205,42 @@ TEST(TerrainFusion, ExtentCrossingTheDataEdgeFillsUncoveredCellsWithZero) {
     EXPECT_EQ(s.elevation_at(3, r), 0.0f);
   }
   EXPECT_EQ(s.metadata.at("SKYRELAY_CELLS_WITHOUT_DEM"), "8");
+}
+
+TEST(TerrainFusion, LandWithoutADemValueIsABadInputNamingTheFirstCell) {
+  // Beyond the DEM's edge on land, and a nodata void inside it: 0 m there would be a pit.
+  TinyWorld edge;
+  RasterSpec half;
+  half.cols = 8;
+  edge.add_dem("west.tif", half, value_1);
+  TinyWorld hole;
+  RasterSpec voids;
+  voids.nodata = -9999;
+  hole.add_dem("void.tif", voids, [](int c, int r) { return c >= 4 && c < 8 && r >= 8 && r < 12 ? -9999.0 : 5.0; });
+  struct Case {
+    TinyWorld* w;
+    const char* file;
+    const char* count;
+    const char* first;
+  };
+  for (const Case& c : {Case{&edge, "west.tif", ": 8 cells", "the first at E 601000, N 699800"},
+                        Case{&hole, "void.tif", ": 1 cells", "the first at E 600600, N 699000"}}) {
+    try {
+      (void)prepare_terrain(c.w->options);
+      ADD_FAILURE() << c.file << ": expected InputError";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(c.file), std::string::npos) << m;
+      EXPECT_NE(m.find(std::string(c.count) + " that the land mask does not mark as ocean have no DEM value"),
+                std::string::npos) << m;
+      EXPECT_NE(m.find(c.first), std::string::npos) << m;
+    }
+  }
+  // A coarser DEM behind the void fills it.
+  hole.add_dem("coarse.tif", coarse_cover(), [](int, int) { return 7.0; });
+  const TerrainStack s = prepare_terrain(hole.options);
+  EXPECT_NEAR(s.elevation_at(1, 2), 7.0, 1e-4);
+  EXPECT_EQ(s.source[s.grid.index(1, 2)], 1);
 }
 
 TEST(TerrainFusion, ExtentOutsideAllDataIsABadInput) {
@@ -277,6 +314,63 @@ TEST(TerrainFusion, DirectoryOfTilesGivesTheSameStackAsOneFile) {
   ASSERT_EQ(a.elevation_m.size(), b.elevation_m.size());
   for (std::size_t i = 0; i < a.elevation_m.size(); ++i) EXPECT_NEAR(a.elevation_m[i], b.elevation_m[i], 1e-4);
   EXPECT_EQ(b.source_names[0], "tiles");
+}
+
+TEST(TerrainFusion, TileFolderMixingCrsOrPixelSizesIsABadInput) {
+  // GDALBuildVRT would skip the tile in another CRS, and resample both tiles to their
+  // average pixel size with nearest neighbour.
+  for (const bool other_crs : {false, true}) {
+    TinyWorld w;
+    std::filesystem::create_directory(w.dir / "tiles");
+    RasterSpec west, east;
+    west.cols = 8;
+    east.west = 600800;
+    if (other_crs) {
+      east.epsg = 3035;
+    } else {
+      east.cell = 50;
+      east.cols = east.rows = 32;
+    }
+    test::write_raster(w.dir / "tiles" / "a.tif", west, value_1);
+    test::write_raster(w.dir / "tiles" / "b.tif", east, value_1);
+    w.options.dems = {w.dir / "tiles"};
+    try {
+      (void)prepare_terrain(w.options);
+      ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("b.tif: " + std::string(other_crs ? "its CRS differs from that of a.tif"
+                                                             : "pixel size 50 x 50, a.tif in the same tile folder has 100 x 100")),
+                std::string::npos) << m;
+      EXPECT_NE(m.find("pass other tiles as their own --dem"), std::string::npos) << m;
+    }
+  }
+}
+
+TEST(TerrainFusion, GeoreferencingInAnAuxXmlSidecarIsRead) {
+  // A PNG holds no georeferencing of its own: GDAL keeps it in PNG.aux.xml, as gdal_translate
+  // writes it, and GDAL's readers (QGIS among them) take it from there.
+  TinyWorld w;
+  RasterSpec ints;
+  ints.type = GDT_UInt16;  // a type PNG holds
+  const auto src = w.add_dem("dem.tif", ints, [](int c, int r) { return 3.0 * c + r; });
+  const TerrainStack a = prepare_terrain(w.options);
+  {
+    GDALDataset* in = GDALDataset::Open(src.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
+    ASSERT_NE(in, nullptr);
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("PNG");
+    const char* opts[] = {"WORLDFILE=NO", nullptr};
+    GDALDataset* out =
+        drv->CreateCopy((w.dir / "dem.png").c_str(), in, TRUE, const_cast<char**>(opts), nullptr, nullptr);
+    ASSERT_NE(out, nullptr);
+    GDALClose(out);
+    GDALClose(in);
+  }
+  ASSERT_TRUE(std::filesystem::exists(w.dir / "dem.png.aux.xml"));
+  w.options.dems = {w.dir / "dem.png"};
+  const TerrainStack b = prepare_terrain(w.options);
+  ASSERT_EQ(a.elevation_m.size(), b.elevation_m.size());
+  for (std::size_t i = 0; i < a.elevation_m.size(); ++i) EXPECT_NEAR(a.elevation_m[i], b.elevation_m[i], 1e-4);
 }
 
 TEST(TerrainFusion, MetadataRecordsSourcesHashesAndAttributions) {
