@@ -2,12 +2,14 @@
 
 #include <oneapi/tbb/blocked_range.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "propagation/rma_av.h"
 
 namespace skyrelay {
 
@@ -38,6 +40,29 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
   }
   validate_link_budget(o.budget);
   validate_link_model(o.model);
+  if (o.model.model == ObstructionModel::kRmaAv) {
+    // RMa-AV's hard limits, checked before any cell (they would stop the raster part-way).
+    const double h_m = std::max(o.tx_agl_m, o.rx_agl_m);  // the aerial terminal, as LinkEvaluator takes it
+    if (!(h_m >= kRmaAvMinHeightM && h_m <= kRmaAvMaxHeightM)) {
+      os << "RMa-AV: aerial terminal height " << h_m << " m AGL (the higher of transmitter and receiver) is outside "
+         << kRmaAvMinHeightM << "-" << kRmaAvMaxHeightM << " m";
+      throw InputError(os.str());
+    }
+    // The farthest cell centre the raster reaches.
+    const GridSpec& g = terrain.grid;
+    double far2_m2 = 0.0;
+    for (const int c : {0, g.cols - 1})
+      for (const int r : {0, g.rows - 1}) {
+        const Point2 p = g.itm_from_cell(c, r);
+        far2_m2 = std::max(far2_m2, std::pow(p.e_m - o.tx_itm.e_m, 2) + std::pow(p.n_m - o.tx_itm.n_m, 2));
+      }
+    const double reach_m = std::min(o.radius_m, std::sqrt(far2_m2));
+    if (reach_m > kRmaAvMaxDistance2dM) {
+      os << "RMa-AV: the raster reaches cells " << std::lround(reach_m) << " m from the transmitter, beyond the model's "
+         << kRmaAvMaxDistance2dM / 1e3 << " km; pass a radius of at most " << kRmaAvMaxDistance2dM << " m";
+      throw InputError(os.str());
+    }
+  }
 }
 
 CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOptions& options, Progress* progress) {

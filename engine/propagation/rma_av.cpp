@@ -27,8 +27,9 @@ void validate(const RmaAvGeometry& g, double freq_ghz) {
        << kRmaAvMaxHeightM << " m (the model is defined for 10-300 m)";
     throw InputError(os.str());
   }
-  if (g.d2d_m > 50'000.0) {
-    os << "RMa-AV: d_2D " << g.d2d_m << " m is beyond 50 km (the model is defined up to 10 km)";
+  if (g.d2d_m > kRmaAvMaxDistance2dM) {
+    os << "RMa-AV: d_2D " << g.d2d_m << " m is beyond " << kRmaAvMaxDistance2dM / 1e3
+       << " km (the model is defined up to 10 km)";
     throw InputError(os.str());
   }
   if (g.h_ut_m <= 10.0)

@@ -16,6 +16,8 @@ namespace skyrelay {
 /// Hard limits on h_UT, m above ground: outside them the RMa-AV functions throw.
 inline constexpr double kRmaAvMinHeightM = 1.5;
 inline constexpr double kRmaAvMaxHeightM = 500.0;
+/// Hard limit on d_2D, m: beyond it the RMa-AV functions throw.
+inline constexpr double kRmaAvMaxDistance2dM = 50'000.0;
 
 /// Geometry of one RMa-AV link.
 struct RmaAvGeometry {

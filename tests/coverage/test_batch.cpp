@@ -178,6 +178,43 @@ TEST(Batch, EachSiteEqualsItsSingleRasterAndTheIndexCountsCells) {
   }
 }
 
+TEST(Batch, RmaAvLimitsStopTheBatchBeforeAnySite) {
+  // Every raster checks RMa-AV's hard limits before its first cell; a batch checks every
+  // site before its first raster, so nothing is written.
+  test::TempDir dir;
+  const TerrainStack t = small_terrain();
+  write_text(dir / "sites.csv", "name,e_m,n_m,agl_m,tx_power_dbm,model\na,505000,795000,60,,\n"
+                                "b,510000,790000,600,,rma-av\n");
+  const LosScene scene(t);
+  try {
+    (void)run_coverage_batch(scene, read_coverage_sites(dir / "sites.csv", t), small_options(), dir / "out");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("site 'b' (line 3): RMa-AV: aerial terminal height 600 m AGL (the higher of "
+                                    "transmitter and receiver) is outside 1.5-500 m"));
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  // d_2D beyond 50 km: a 64 km square grid, the transmitter in a corner (159 cells of 400 m
+  // from the far corner on both axes: 89,944 m).
+  SyntheticTerrainOptions big;
+  big.cols = big.rows = 160;
+  const TerrainStack wide = make_synthetic_terrain(big);
+  CoverageOptions o;
+  o.tx_itm = wide.grid.itm_from_cell(0, 0);
+  o.tx_agl_m = 100.0;
+  o.model.model = ObstructionModel::kRmaAv;
+  o.radius_m = std::numeric_limits<double>::infinity();
+  try {
+    validate_coverage_options(o, wide);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("RMa-AV: the raster reaches cells 89944 m from the transmitter, beyond the "
+                                    "model's 50 km; pass a radius of at most 50000 m"));
+  }
+  o.radius_m = 50'000.0;
+  EXPECT_NO_THROW(validate_coverage_options(o, wide));
+}
+
 TEST(Batch, ResumeKeepsValidSitesAndRecomputesChangedOrDamagedOnes) {
   test::TempDir dir;
   const TerrainStack t = small_terrain();
