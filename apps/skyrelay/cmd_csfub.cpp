@@ -74,6 +74,8 @@ void add_precompute(CLI::App& parent) {
     p.resume = o->resume;
     const auto t0 = std::chrono::steady_clock::now();
     if (mpi.parallel()) {
+      // Rank 0 writes the file: its folder is checked before any rank computes (InputError).
+      if (mpi.rank() == 0) AtomicOutput probe(p.out);
       const std::vector<std::string> shards = mpi.gather(CsfubCache::compute_shard(
           *world, mpi.rank(), mpi.size(), mpi.rank() == 0 ? progress() : nullptr));
       if (mpi.rank() != 0) return;

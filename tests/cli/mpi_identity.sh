@@ -55,4 +55,12 @@ set -e
 [ "$RC" -eq 2 ] || fail "--resume under mpirun: exit $RC, expected 2: $OUT"
 echo "$OUT" | grep -q -- "--resume: not available under mpirun" || fail "--resume message: $OUT"
 [ ! -e "$D/three.csfub" ] || fail "--resume under mpirun left a cache"
+
+# An --out in a missing folder: rank 0 refuses it (before the ranks compute), exit 2.
+set +e
+OUT=$($MPI "$SKY" -q csfub precompute --scenario "$D/s.toml" --out "$D/missing/x.csfub" 2>&1)
+RC=$?
+set -e
+[ "$RC" -eq 2 ] || fail "--out in a missing folder under mpirun: exit $RC, expected 2: $OUT"
+echo "$OUT" | grep -q "rank 0 of 2: .*missing/x.csfub: output directory .* does not exist" || fail "--out message: $OUT"
 echo "mpi identity: batch (5 sites) and csfub cache identical on 1 and 2 ranks"
