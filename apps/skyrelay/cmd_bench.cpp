@@ -141,6 +141,7 @@ void run_bench(const BenchOptions& o) {
   require_finite(o.radius_m, "--radius-m");
   if (o.radius_m <= 0) throw InputError("--radius-m: expected a radius > 0 m");
   require_finite(o.tx_agl_m, "--tx-agl");
+  if (o.tx_agl_m < 0) throw InputError("--tx-agl " + std::to_string(o.tx_agl_m) + ": expected a height >= 0 m");
   if (!o.json.empty()) { AtomicOutput probe(o.json); }
 
   // ---- terrain -----------------------------------------------------------------------------
