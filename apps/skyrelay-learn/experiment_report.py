@@ -91,6 +91,35 @@ def compare_less(s, a, b, metric):
     return "overlap"
 
 
+MIN_TTF_SEEDS = 3
+
+
+def compare_faster(s, a, b):
+    """Time to >= 1 user served: 'yes' if a is faster than b, 'no' if slower, else 'open'.
+
+    The steps are a mean over the reached episodes only, so a method that rarely reaches
+    feasibility can look fast. A verdict needs both methods' step CIs over at least
+    MIN_TTF_SEEDS seeds (seeds with no reached episode drop out of them), the step CIs
+    apart, and the faster method not reaching feasibility less often (its reached-share
+    CI not wholly below the other's)."""
+    n_a, n_b = s.get(a, "ttf_one_steps")[3], s.get(b, "ttf_one_steps")[3]
+    if min(n_a, n_b) < MIN_TTF_SEEDS:
+        return "open"
+    steps = compare_less(s, a, b, "ttf_one_steps")
+    reached = compare_less(s, a, b, "ttf_one_reached")
+    if steps == "less" and reached != "less":
+        return "yes"
+    if steps == "greater" and reached != "greater":
+        return "no"
+    return "open"
+
+
+def ttf_evidence(s, m):
+    mean, lo, hi, n = s.get(m, "ttf_one_steps")
+    reached = s.get(m, "ttf_one_reached")[0]
+    return f"{m} {fmt_ci(s, m, 'ttf_one_steps', 1)} over {n} seeds (reached {reached:.2f})"
+
+
 def combine(results):
     """All 'yes' -> confirmed; any 'no' -> refuted; else inconclusive."""
     if results and all(r == "yes" for r in results):
@@ -146,13 +175,9 @@ def claims(s, main_dz):
     # (d) AE and PCA reach feasibility faster than VAE (time to >= 1 user, steps).
     ae = f"ae-{main_dz}"
     if have(vae) and have(ae) and have(pca):
-        res = []
-        for m in (ae, pca):
-            c = compare_less(s, m, vae, "ttf_one_steps")
-            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        res = [compare_faster(s, m, vae) for m in (ae, pca)]
         out.append(("(d) AE/PCA reach feasibility faster than VAE (steps to >= 1 user served, reached episodes)",
-                    "; ".join(ev(m, "ttf_one_steps", 1) + f" (reached {s.get(m, 'ttf_one_reached')[0]:.2f})"
-                              for m in (ae, pca, vae)), combine(res)))
+                    "; ".join(ttf_evidence(s, m) for m in (ae, pca, vae)), combine(res)))
     # (e) d_z = main is the best trade-off: per representation, main_dz not beaten by another size.
     res, evid = [], []
     for r in ("pca", "ae", "vae"):
@@ -172,12 +197,9 @@ def claims(s, main_dz):
                     "; ".join(evid), combine(res)))
     # (f) latent policies reach feasible service faster than raw.
     if have("raw") and latent_main:
-        res = []
-        for m in latent_main:
-            c = compare_less(s, m, "raw", "ttf_one_steps")
-            res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
+        res = [compare_faster(s, m, "raw") for m in latent_main]
         out.append(("(f) latent policies reach feasible service faster than raw (steps to >= 1 user served)",
-                    "; ".join(ev(m, "ttf_one_steps", 1) for m in ["raw"] + latent_main), combine(res)))
+                    "; ".join(ttf_evidence(s, m) for m in ["raw"] + latent_main), combine(res)))
     return out
 
 
@@ -426,7 +448,13 @@ def main():
     L.append("## The paper's claims\n")
     L.append(f"Rules: learned methods are compared at d_z = {main_dz}; 'A below B' holds when A's 95 % CI lies "
              "wholly below B's, and fails when it lies wholly above; a claim is confirmed when every comparison it "
-             "needs holds, refuted when one fails, and otherwise inconclusive. Nothing was tuned toward a claim.\n")
+             "needs holds, refuted when one fails, and otherwise inconclusive. Time-to-feasible comparisons ((d), "
+             f"(f)) also need both methods measured on at least {MIN_TTF_SEEDS} seeds that reached feasibility, "
+             "and the faster one not reaching it less often (reached-share CIs). Nothing was tuned toward a claim.\n")
+    if profile["seeds"] <= 3:
+        L.append(f"With {profile['seeds']} seeds, each percentile-bootstrap '95 % CI' is the [min, max] of the seed "
+                 f"values, which covers the seeds' median only {100 * (1 - 2 * 0.5 ** profile['seeds']):.0f} % of the "
+                 "time (docs/evaluation.md).\n")
     L.append("| claim | measured evidence | verdict |")
     L.append("|---|---|---|")
     for c, e, v in claims(s, main_dz):

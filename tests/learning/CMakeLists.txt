@@ -24,4 +24,8 @@ if(SKYRELAY_DEBIAN_PYTHON)
                      --tool $<TARGET_FILE:skyrelay_learning_case> --mode ${mode})
     set_tests_properties(LearningReference.${mode} PROPERTIES LABELS skyrelay_learning_tests TIMEOUT 120)
   endforeach()
+  add_test(NAME ExperimentClaims.TimeToFeasibleNeedsSeedsAndReachedShares
+           COMMAND ${SKYRELAY_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_experiment_claims.py
+                   ${PROJECT_SOURCE_DIR}/apps/skyrelay-learn)
+  set_tests_properties(ExperimentClaims.TimeToFeasibleNeedsSeedsAndReachedShares PROPERTIES TIMEOUT 60)
 endif()
