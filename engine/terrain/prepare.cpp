@@ -384,6 +384,9 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   }
   SKYRELAY_CHECK(!dem_inputs.empty() && lc_input && mask_input && table_input, "incomplete terrain plan");
   const LandClassTable table = load_land_class_table(table_input->path);
+  // Every input opens, with its georeferencing, before the first (slow) warp.
+  for (const TerrainInput* in : dem_inputs) (void)open_dem(in->path);
+  for (const TerrainInput* in : {lc_input, mask_input}) (void)gdal::open_raster(in->path, true);
 
   progress_begin(progress, "terrain: warping inputs", dem_inputs.size() + 2);
   struct Dem {
