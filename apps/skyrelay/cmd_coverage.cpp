@@ -94,6 +94,9 @@ void run_coverage(const CoverageState& st) {
   } else {
     const auto [lon, lat] = parse_pair(st.tx_lonlat, "--tx-lonlat");
     options.tx_itm = stack_from_wgs84(terrain, lon, lat);
+    if (!terrain.grid.cell_from_itm(options.tx_itm.e_m, options.tx_itm.n_m))
+      throw InputError("--tx-lonlat " + st.tx_lonlat + " (lon, lat) lies outside the terrain " + st.terrain +
+                       " (is it LON,LAT, not LAT,LON?)");
   }
   validate_coverage_options(options, terrain);
 

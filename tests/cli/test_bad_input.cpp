@@ -138,6 +138,7 @@ const BadInput kCases[] = {
   // ---- coverage
   {"CoverageTerrainMissing", "coverage --terrain {dir}/nope.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nope\\.tif", {"cov.tif"}},
   {"CoverageTxOutsideTerrain", "coverage --terrain {dir}/flat.tif --tx 100,100 --out {dir}/cov.tif --png {dir}/cov.png", 2, "outside", {"cov.tif", "cov.png"}},
+  {"CoverageTxLonLatSwapped", "coverage --terrain {dir}/flat.tif --tx-lonlat 53.5,-8 --out {dir}/cov.tif", 2, "--tx-lonlat 53\\.5,-8 \\(lon, lat\\) lies outside the terrain .*flat\\.tif \\(is it LON,LAT, not LAT,LON\\?\\)", {"cov.tif"}},
   {"CoverageTxHeightNaN", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl nan --out {dir}/cov.tif", 2, "nan|finite", {"cov.tif"}},
   {"CoverageTxInsideGround", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl -10 --out {dir}/cov.tif", 2, "ground|agl|>= 0", {"cov.tif"}},
   {"CoverageNegativeRadius", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --radius-m -5 --out {dir}/cov.tif", 2, "radius", {"cov.tif"}},
