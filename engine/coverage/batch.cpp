@@ -153,7 +153,9 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
       const std::size_t pc = wgs84 ? col.at("lon") : col.at("e_m");
       std::ostringstream os;
       os.precision(10);
-      os << "site at (" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") lies outside the terrain (E "
+      os << "site at ";
+      if (wgs84) os << "lon, lat (" << cells[col.at("lon")] << ", " << cells[col.at("lat")] << "), ";
+      os << "(" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") lies outside the terrain (E "
          << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
          << terrain.grid.north_m << ")";
       bad_cell(csv, line, pc, header[pc], os.str());

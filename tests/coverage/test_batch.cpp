@@ -128,6 +128,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,nan\n", ":2: column 4 'agl_m': expected a finite number"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,-3\n", ":2: column 4 'agl_m': expected a height >= 0 m"},
         BadSites{"name,e_m,n_m,agl_m\na,1,2,30\n", ":2: column 2 'e_m': site at \\(1, 2\\) lies outside the terrain"},
+        BadSites{"name,lon,lat,agl_m\na,53.5,-8,30\n", ":2: column 2 'lon': site at lon, lat \\(53.5, -8\\), \\(.*\\) lies outside the terrain"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,30\na,506000,795000,30\n", ":3: column 1 'name': site name 'a' given twice"},
         BadSites{"name,e_m,n_m,agl_m\na/b,505000,795000,30\n", ":2: column 1 'name': expected a file-name-safe"},
         BadSites{"name,e_m,n_m,agl_m,height\n", ":1: column 5 'height': unknown column"},
