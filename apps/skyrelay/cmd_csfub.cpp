@@ -198,8 +198,12 @@ void add_tightness(CLI::App& parent) {
   cmd->add_option("--steps", o->steps, "Steps per episode (-1: the scenario's)")->capture_default_str();
   cmd->add_option("--spacing", o->config.dense_spacing_m, "Dense set: site spacing, m")->capture_default_str();
   cmd->add_option("--agl-step", o->config.dense_agl_step_m, "Dense set: altitude spacing, m")->capture_default_str();
-  cmd->add_option("--min-agl", o->config.dense_min_agl_m, "Dense set: lowest altitude, m AGL")->capture_default_str();
-  cmd->add_option("--max-agl", o->config.dense_max_agl_m, "Dense set: highest altitude, m AGL")->capture_default_str();
+  cmd->add_option("--min-agl", o->config.dense_min_agl_m,
+                  "Dense set: lowest altitude, m AGL (negative: the scenario's uav.min_agl_m)")
+      ->capture_default_str();
+  cmd->add_option("--max-agl", o->config.dense_max_agl_m,
+                  "Dense set: highest altitude, m AGL (negative: the scenario's uav.max_agl_m)")
+      ->capture_default_str();
   cmd->add_option("--refine-budget", o->config.refine_max_candidates,
                   "Refinement: the most dense candidates whose access links one step evaluates")
       ->capture_default_str();

@@ -111,4 +111,13 @@ void write_file_atomic(const fs::path& path, const void* data, std::size_t bytes
   out.commit();
 }
 
+bool is_file_name_safe(const std::string& name) {
+  if (name.empty() || name == "." || name == "..") return false;
+  for (const char c : name)
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+          c == '-'))
+      return false;
+  return true;
+}
+
 }  // namespace skyrelay

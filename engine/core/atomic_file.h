@@ -34,6 +34,10 @@ class AtomicOutput {
   bool committed_ = false;
 };
 
+/// True if `name` can be used as a file name as it is, on every system skyrelay runs on:
+/// letters, digits, '.', '_' and '-' only, and neither "." nor "..".
+[[nodiscard]] bool is_file_name_safe(const std::string& name);
+
 /// Write a whole byte string to `path` atomically (temp file + rename).
 void write_file_atomic(const std::filesystem::path& path, const void* data, std::size_t bytes);
 inline void write_file_atomic(const std::filesystem::path& path, const std::string& text) {

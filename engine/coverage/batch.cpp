@@ -71,13 +71,7 @@ double parse_number(const std::string& text, const std::filesystem::path& csv, i
   return v;
 }
 
-bool valid_name(const std::string& s) {
-  if (s.empty() || s == "." || s == ".." || s == "index") return false;
-  return std::all_of(s.begin(), s.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
-           c == '-';
-  });
-}
+bool valid_name(const std::string& s) { return s != "index" && is_file_name_safe(s); }
 
 }  // namespace
 

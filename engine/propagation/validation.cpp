@@ -38,9 +38,10 @@ void throw_not_finite(double v, const char* what) {
 
 void validate_frequency_ghz(double freq_ghz) {
   require_finite_value(freq_ghz, "frequency (GHz)");
-  if (freq_ghz < 0.001 || freq_ghz > 1000.0) {
+  if (freq_ghz < kMinFreqGhz || freq_ghz > kMaxFreqGhz) {
     std::ostringstream os;
-    os << "frequency " << freq_ghz << " GHz is outside the accepted range 0.001-1000 GHz";
+    os << "frequency " << freq_ghz << " GHz is outside the accepted range " << kMinFreqGhz << "-" << kMaxFreqGhz
+       << " GHz";
     throw InputError(os.str());
   }
   if (freq_ghz < 0.03 || freq_ghz > 100.0) {

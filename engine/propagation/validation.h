@@ -41,6 +41,9 @@ inline void require_finite_value(double v, const char* what) {
   if (!std::isfinite(v)) throw_not_finite(v, what);
 }
 
+/// Hard range of a carrier frequency, GHz.
+inline constexpr double kMinFreqGhz = 0.001, kMaxFreqGhz = 1000.0;
+
 /// Checks a carrier frequency, GHz. Hard range 0.001-1000 GHz (InputError outside);
 /// warns (kFrequencyOutsideValidated) outside 0.03-100 GHz.
 void validate_frequency_ghz(double freq_ghz);

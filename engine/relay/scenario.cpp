@@ -9,8 +9,10 @@
 #include <set>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "propagation/validation.h"
 
 namespace skyrelay {
 namespace {
@@ -118,18 +120,35 @@ Scenario load_scenario(const std::filesystem::path& path) {
 }
 
 void validate_scenario(const Scenario& s) {
-  require(!s.name.empty(), s, "name", "expected a non-empty name");
-  require(s.region.width_m > 0 && s.region.height_m > 0, s, "region.width_m/height_m", "expected > 0");
-  require(s.bs.mast_m >= 0, s, "bs.mast_m", "expected >= 0");
+  require(is_file_name_safe(s.name), s, "name",
+          "expected a file-name-safe name (letters, digits, '.', '_', '-'; it names the scenario's cache files), "
+          "got '" + s.name + "'");
+  require(s.region.width_m > 0, s, "region.width_m", "expected > 0");
+  require(s.region.height_m > 0, s, "region.height_m", "expected > 0");
+  auto in_range = [&](double v, double lo, double hi, const char* key, const char* unit) {
+    if (v >= lo && v <= hi) return;
+    std::ostringstream os;
+    os << "expected " << lo << ".." << hi << " " << unit << ", got " << v;
+    require(false, s, key, os.str());
+  };
+  in_range(s.bs.mast_m, 0.0, kMaxTerminalHeightM, "bs.mast_m", "m");
+  in_range(s.bs.tx_power_dbm, kMinPowerDbm, kMaxPowerDbm, "bs.tx_power_dbm", "dBm");
+  in_range(s.bs.gain_dbi, kMinGainDbi, kMaxGainDbi, "bs.gain_dbi", "dBi");
   require(s.users.count >= 1 && s.users.count <= 64, s, "users.count", "expected 1..64 users");
-  require(s.users.height_m >= 0, s, "users.height_m", "expected >= 0");
+  in_range(s.users.height_m, 0.0, kMaxTerminalHeightM, "users.height_m", "m");
   require(s.users.speed_mps > 0, s, "users.speed_mps", "expected > 0");
+  in_range(s.users.speed_mps, 0.0, kMaxUserSpeedMps, "users.speed_mps", "m/s");
   require(s.users.pause_s >= 0, s, "users.pause_s", "expected >= 0");
-  require(s.users.start_radius_m >= 0, s, "users.start_radius_m", "expected >= 0");
+  // The users' common point lies in the region, so a wider disc only wastes draws.
+  const double diagonal_m = std::hypot(s.region.width_m, s.region.height_m);
+  in_range(s.users.start_radius_m, 0.0, diagonal_m, "users.start_radius_m", "m (0 to the region's diagonal)");
   require(s.users.start_itm.empty() || static_cast<int>(s.users.start_itm.size()) == s.users.count, s,
           "users.start_itm", "expected one [E, N] per user (users.count = " + std::to_string(s.users.count) + ")");
-  require(s.uav.step_e_m > 0 && s.uav.step_n_m > 0 && s.uav.step_z_m > 0, s, "uav.step_*_m", "expected > 0");
+  require(s.uav.step_e_m > 0, s, "uav.step_e_m", "expected > 0");
+  require(s.uav.step_n_m > 0, s, "uav.step_n_m", "expected > 0");
+  require(s.uav.step_z_m > 0, s, "uav.step_z_m", "expected > 0");
   require(s.uav.min_agl_m > 0, s, "uav.min_agl_m", "expected > 0");
+  in_range(s.uav.max_agl_m, 0.0, kMaxTerminalHeightM, "uav.max_agl_m", "m");
   require(s.uav.min_agl_m <= s.uav.max_agl_m, s, "uav.min_agl_m",
           "altitude limits inverted: min_agl_m " + num(s.uav.min_agl_m) + " > max_agl_m " + num(s.uav.max_agl_m));
   require(s.uav.start_agl_m >= s.uav.min_agl_m && s.uav.start_agl_m <= s.uav.max_agl_m, s, "uav.start_agl_m",
@@ -137,11 +156,17 @@ void validate_scenario(const Scenario& s) {
   require(s.uav.steps >= 1 && s.uav.steps <= kMaxEpisodeSteps, s, "uav.steps",
           "expected 1.." + std::to_string(kMaxEpisodeSteps) + ", got " + std::to_string(s.uav.steps));
   require(s.uav.dt_s > 0, s, "uav.dt_s", "expected > 0");
+  in_range(s.uav.dt_s, 0.0, kMaxStepSeconds, "uav.dt_s", "s");
   require(s.link.access_model != ObstructionModel::kRmaAv, s, "link.access_model",
           "rma-av (3GPP TR 36.777) models a base station and an aerial UE, so it applies to link.backhaul_model "
           "only; expected knife-edge, deygout or constant");
   require(s.link.k_factor > 0, s, "link.k_factor", "expected > 0 (inf = flat Earth)");
-  require(s.link.freq_ghz > 0, s, "link.freq_ghz", "expected > 0");
+  in_range(s.link.freq_ghz, kMinFreqGhz, kMaxFreqGhz, "link.freq_ghz", "GHz");
+  in_range(s.link.access_tx_power_dbm, kMinPowerDbm, kMaxPowerDbm, "link.access_tx_power_dbm", "dBm");
+  in_range(s.link.uav_gain_dbi, kMinGainDbi, kMaxGainDbi, "link.uav_gain_dbi", "dBi");
+  in_range(s.link.user_gain_dbi, kMinGainDbi, kMaxGainDbi, "link.user_gain_dbi", "dBi");
+  in_range(s.link.tau_access_dbm, kMinThresholdDbm, kMaxThresholdDbm, "link.tau_access_dbm", "dBm");
+  in_range(s.link.tau_backhaul_dbm, kMinThresholdDbm, kMaxThresholdDbm, "link.tau_backhaul_dbm", "dBm");
   require(s.link.constant_nlos_db >= 0, s, "link.constant_nlos_db", "expected >= 0");
   require(s.candidates.spacing_m > 0, s, "candidates.spacing_m", "expected > 0");
   require(!s.candidates.altitudes_agl_m.empty(), s, "candidates.altitudes_agl_m", "expected at least one level");

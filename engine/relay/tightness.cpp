@@ -17,7 +17,14 @@
 
 namespace skyrelay {
 
-void validate_tightness_config(const TightnessConfig& c, const Scenario& s) {
+TightnessConfig resolve_tightness_config(TightnessConfig c, const Scenario& s) {
+  if (c.dense_min_agl_m < 0) c.dense_min_agl_m = s.uav.min_agl_m;
+  if (c.dense_max_agl_m < 0) c.dense_max_agl_m = s.uav.max_agl_m;
+  return c;
+}
+
+void validate_tightness_config(const TightnessConfig& config, const Scenario& s) {
+  const TightnessConfig c = resolve_tightness_config(config, s);
   if (!(c.dense_spacing_m > 0) || !std::isfinite(c.dense_spacing_m))
     throw InputError("tightness: dense spacing must be a finite number > 0 m");
   if (!(c.dense_agl_step_m > 0) || !std::isfinite(c.dense_agl_step_m))
@@ -40,8 +47,9 @@ void validate_tightness_config(const TightnessConfig& c, const Scenario& s) {
 namespace {
 
 /// The dense altitudes, after validate_tightness_config (which bounds their number).
-std::vector<double> validated_levels(const TightnessConfig& c, const Scenario& s) {
-  validate_tightness_config(c, s);
+std::vector<double> validated_levels(const TightnessConfig& config, const Scenario& s) {
+  validate_tightness_config(config, s);
+  const TightnessConfig c = resolve_tightness_config(config, s);
   std::vector<double> out;
   for (double a = c.dense_min_agl_m; a <= c.dense_max_agl_m + 1e-9; a += c.dense_agl_step_m) out.push_back(a);
   return out;

@@ -22,10 +22,10 @@ struct TightnessConfig {
   /// Horizontal spacing of the dense lattice, m (its sites are cell centres of that size
   /// over the region).
   double dense_spacing_m = 100.0;
-  /// Lowest dense altitude above the surface, m.
-  double dense_min_agl_m = 30.0;
-  /// Highest dense altitude above the surface, m.
-  double dense_max_agl_m = 300.0;
+  /// Lowest dense altitude above the surface, m; negative: the scenario's uav.min_agl_m.
+  double dense_min_agl_m = -1.0;
+  /// Highest dense altitude above the surface, m; negative: the scenario's uav.max_agl_m.
+  double dense_max_agl_m = -1.0;
   /// Spacing of the dense altitudes, m (at most 32 altitudes).
   double dense_agl_step_m = 15.0;
   /// Refinement: the most lattice candidates whose access links one step evaluates.
@@ -35,7 +35,10 @@ struct TightnessConfig {
 /// Most candidates a dense lattice may hold (its per-step masks take 8 bytes each).
 inline constexpr double kMaxDenseCandidates = 5e7;
 
-/// Throws InputError unless spacings are > 0, altitudes ordered, within the UAV's range
+/// `c` with its negative altitude limits replaced by the scenario's UAV limits.
+[[nodiscard]] TightnessConfig resolve_tightness_config(TightnessConfig c, const Scenario& s);
+
+/// Throws InputError unless (once resolved) spacings are > 0, altitudes ordered, within the UAV's range
 /// and at most 32, the lattice at most kMaxDenseCandidates, and the refinement budget >= 0.
 void validate_tightness_config(const TightnessConfig& c, const Scenario& s);
 

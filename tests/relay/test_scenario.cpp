@@ -64,11 +64,9 @@ TEST(Scenario, ToTomlRoundTrips) {
 
 TEST(Scenario, ToTomlRoundTripsStringsWithQuotesAndControlCharacters) {
   Scenario a;
-  a.name = "a \"b\" \\ c\nd\te\x01";
-  a.terrain.stack = "dir with spaces/\u00e9t\u00e9.tif";
+  a.terrain.stack = "a \"b\" \\ c\nd\te\x01 dir with spaces/\u00e9t\u00e9.tif";
   const std::string text = scenario_to_toml(a);
   const Scenario b = parse_scenario(text, "b.toml");
-  EXPECT_EQ(b.name, a.name);
   EXPECT_EQ(b.terrain.stack, a.terrain.stack);
   EXPECT_EQ(scenario_to_toml(b), text);
 }
@@ -162,6 +160,37 @@ TEST(Scenario, RejectsInvertedAltitudeLimitsAndBadValues) {
   EXPECT_THAT(error_of("[link]\naccess_model = \"rma-av\"\n"),
               HasSubstr("key 'link.access_model': rma-av (3GPP TR 36.777) models a base station and an aerial UE"));
   EXPECT_THAT(error_of("[link]\nmodel = \"knife-edge\"\n"), HasSubstr("unknown key 'link.model'"));
+}
+
+TEST(Scenario, ValuesBeyondTheirRangeNameTheKey) {
+  // Finite but absurd values: a 1e19 m mast stopped Embree, a 1e6 m/s user walked for
+  // minutes a step, a start disc far wider than the region put every user on one point.
+  const struct {
+    const char* toml;
+    const char* message;
+  } cases[] = {
+      {"[bs]\nmast_m = 1e19\n", "key 'bs.mast_m': expected 0..10000 m, got 1e+19"},
+      {"[users]\nheight_m = 1e20\n", "key 'users.height_m': expected 0..10000 m"},
+      {"[uav]\nmax_agl_m = 20000\n", "key 'uav.max_agl_m': expected 0..10000 m"},
+      {"[users]\nspeed_mps = 1e6\n", "key 'users.speed_mps': expected 0..100 m/s"},
+      {"[uav]\ndt_s = 1e6\n", "key 'uav.dt_s': expected 0..3600 s"},
+      {"[users]\nstart_radius_m = 1e9\n", "key 'users.start_radius_m': expected 0..33941.1"},
+      {"[link]\nfreq_ghz = 1e-12\n", "key 'link.freq_ghz': expected 0.001..1000 GHz"},
+      {"[link]\naccess_tx_power_dbm = 1e6\n", "key 'link.access_tx_power_dbm': expected -50..90 dBm"},
+      {"[bs]\ntx_power_dbm = 1e300\n", "key 'bs.tx_power_dbm': expected -50..90 dBm"},
+      {"[bs]\ngain_dbi = -100\n", "key 'bs.gain_dbi': expected -30..60 dBi"},
+      {"[link]\nuav_gain_dbi = 1e6\n", "key 'link.uav_gain_dbi': expected -30..60 dBi"},
+      {"[link]\nuser_gain_dbi = 100\n", "key 'link.user_gain_dbi': expected -30..60 dBi"},
+      {"[link]\ntau_access_dbm = 1e9\n", "key 'link.tau_access_dbm': expected -200..50 dBm"},
+      {"[link]\ntau_backhaul_dbm = -1e12\n", "key 'link.tau_backhaul_dbm': expected -200..50 dBm"},
+      {"[region]\nheight_m = 0\n", "key 'region.height_m': expected > 0"},
+      {"[uav]\nstep_z_m = 0\n", "key 'uav.step_z_m': expected > 0"},
+      {"name = \"../esc\"\n", "key 'name': expected a file-name-safe name"},
+      {"name = \"sub/x\"\n", "key 'name': expected a file-name-safe name"},
+  };
+  for (const auto& c : cases) EXPECT_THAT(error_of(c.toml), HasSubstr(std::string("x.toml: ") + c.message)) << c.toml;
+  // The limits themselves are accepted.
+  EXPECT_EQ(error_of("[bs]\nmast_m = 10000\n[users]\nspeed_mps = 100\nstart_radius_m = 33941\n"), "");
 }
 
 TEST(Scenario, EpisodeLengthIsCapped) {
