@@ -30,7 +30,7 @@ fs::path default_report_script() {
 struct EvaluateOptions {
   std::string run, baseline, data, out;
   int episodes = 10;
-  int steps = 600;
+  int steps = -1;  ///< -1: the dataset scenario's uav.steps
   std::uint64_t seed = 0;  ///< 0: the run's training seed (1 for baselines)
 };
 
@@ -67,7 +67,8 @@ void run_evaluate(const EvaluateOptions& o) {
   const nlohmann::json run = {{"run", o.run}, {"baseline", o.baseline}, {"data", data}, {"eval_seed", seed}, {"eval_s", s}};
   write_file_atomic(o.out, eval::evaluation_json(name, episodes, run.dump()) + "\n");
   for (const auto& [k, v] : eval::run_metrics(episodes)) spdlog::info("evaluate: {} = {:.4g}", k, v);
-  spdlog::info("evaluate: {} episodes of {} steps in {:.1f} s -> {}", episodes.size(), o.steps, s, o.out);
+  spdlog::info("evaluate: {} episodes of {} steps in {:.1f} s -> {}", episodes.size(),
+               o.steps < 0 ? ew->world->scenario().uav.steps : o.steps, s, o.out);
 }
 
 void add_evaluate(CLI::App& root) {
@@ -80,7 +81,7 @@ void add_evaluate(CLI::App& root) {
   cmd->add_option("--baseline", o->baseline, "Evaluate this baseline instead of a run");
   cmd->add_option("--data", o->data, "Dataset whose scenario and episodes are used (default: the run's)");
   cmd->add_option("--episodes", o->episodes, "Held-out episodes E")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Steps per episode")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Steps per episode (-1: the dataset scenario's uav.steps)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the held-out episodes (0: the run's training seed; 1 for baselines)")
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output JSON (written atomically)");

@@ -60,8 +60,8 @@ void add_prepare(CLI::App& terrain) {
       "float32 GeoTIFF: elevation_m, landcover_class, dem_source) with OUT's .png (hillshade by land cover) "
       "and .json (summary) beside it. An existing OUT whose cache key matches the inputs and options is reused.");
   cmd->add_option("--data", st->data,
-                  "Data folder holding the default inputs (default: $SKYRELAY_DATA, then assets/data, then "
-                  "../shared/assets/ireland beside the checkout)");
+                  std::string("Data folder holding the default inputs (default: $SKYRELAY_DATA, then ") +
+                      kShippedDataDir + " under the working directory, then under the checkout)");
   cmd->add_option("--dem", st->dems,
                   std::string("DEM raster, or directory of DEM tiles sharing one CRS and pixel size; any GDAL "
                               "format and CRS; repeat for several (where several have data, the finest wins) "

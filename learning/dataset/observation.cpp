@@ -318,6 +318,9 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
                                         const ObservationConfig& c) {
   validate_observation_config(c);
   const std::string name = path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(name + ": is a directory, expected an observation cache file (--obs-cache)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(name + ": cannot open observation cache: " + std::strerror(errno));
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -335,10 +338,14 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
     throw InputError(name + ": observation cache is truncated or padded (" + std::to_string(bytes.size()) +
                      " bytes, header says " + std::to_string(sizeof h + h.payload_bytes) + ")");
   const std::string want = key_for(world, c), have(h.key_hex, 64);
-  if (have != want)
+  if (have != want) {
+    // Enough digits to show where the keys part (the checksum covers the payload, not the key).
+    std::size_t shown = 12;
+    while (shown < 64 && have.compare(0, shown, want, 0, shown) == 0) shown += 4;
     throw InputError(name + ": observation cache was built for another scenario, terrain, observation config or skyrelay build (key " +
-                     have.substr(0, 12) + ", scenario '" + world.scenario().name + "' needs " + want.substr(0, 12) +
+                     have.substr(0, shown) + ", scenario '" + world.scenario().name + "' needs " + want.substr(0, shown) +
                      "); delete it or pass another --obs-cache");
+  }
   const std::string_view payload(bytes.data() + sizeof h, h.payload_bytes);
   if (sha256_hex(payload.data(), payload.size()) != std::string(h.payload_sha256_hex, 64))
     throw InputError(name + ": observation cache fails its checksum (corrupt); delete it to rebuild");

@@ -127,6 +127,7 @@ TEST_F(DatasetCli, BadInputFailsCleanly) {
     f.close();
   }
   std::ofstream(dir / "exists.h5") << "x";
+  fs::create_directory(dir / "cachedir");
   const std::string common = "dataset --scenario {scenario} --episode-steps 50 --window-cells 16 --obs-cache {dir}/synth.obscache ";
   const Case cases[] = {
       {"DatasetTransitionsNotPositive", common + "--transitions 0 --out {dir}/d.h5", 2, "--transitions 0: expected a positive"},
@@ -134,6 +135,7 @@ TEST_F(DatasetCli, BadInputFailsCleanly) {
       {"DatasetUnknownPolicy", common + "--policies random=0.5,greedy=0.5 --out {dir}/d.h5", 2, "unknown policy 'greedy'"},
       {"DatasetOutputExists", common + "--transitions 10 --out {dir}/exists.h5", 2, "exists\\.h5: exists; pass --force"},
       {"DatasetObsCacheForeign", "dataset --scenario {scenario} --episode-steps 50 --window-cells 8 --obs-cache {dir}/synth.obscache --transitions 10 --out {dir}/d.h5", 2, "synth\\.obscache: observation cache was built for another"},
+      {"DatasetObsCacheIsADirectory", "dataset --scenario {scenario} --episode-steps 50 --window-cells 16 --obs-cache {dir}/cachedir --transitions 10 --out {dir}/d.h5", 2, "cachedir: is a directory, expected an observation cache file"},
       {"DatasetInfoMissing", "dataset info {dir}/nope.h5", 2, "nope\\.h5: file not found"},
       {"DatasetInfoForeign", "dataset info {dir}/synth.obscache", 2, "synth\\.obscache: not a skyrelay dataset"},
       {"DatasetInfoTruncated", "dataset info {dir}/truncated.h5", 2, "truncated\\.h5: truncated or corrupt"},
