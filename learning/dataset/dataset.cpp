@@ -376,6 +376,9 @@ void validate_dataset_config(const DatasetConfig& c, const Scenario& s) {
     throw InputError("deflate level " + std::to_string(c.deflate_level) + ": expected 1..9");
   if (s.users.count < 1 || s.users.count > 64) throw InputError("dataset: 1..64 users");
   validate_behaviour_config(c.behaviour);
+  if (c.behaviour.centroid_agl_m < s.uav.min_agl_m || c.behaviour.centroid_agl_m > s.uav.max_agl_m)
+    throw InputError("centroid altitude " + num(c.behaviour.centroid_agl_m) + " m: expected within the UAV's range " +
+                     num(s.uav.min_agl_m) + ".." + num(s.uav.max_agl_m) + " m (uav.min_agl_m, uav.max_agl_m)");
   validate_observation_config(c.observation);
 }
 

@@ -132,6 +132,7 @@ TEST_F(DatasetCli, BadInputFailsCleanly) {
   const Case cases[] = {
       {"DatasetTransitionsNotPositive", common + "--transitions 0 --out {dir}/d.h5", 2, "--transitions 0: expected a positive"},
       {"DatasetWeightsNotOne", common + "--policies random=0.5,oracle=0.4 --out {dir}/d.h5", 2, "weights sum to 0\\.9.*expected 1"},
+      {"DatasetCentroidAltitudeOutsideUavRange", common + "--centroid-agl 1000 --out {dir}/d.h5", 2, "centroid altitude 1000\\.0 m: expected within the UAV's range 30\\.0\\.\\.300\\.0 m"},
       {"DatasetUnknownPolicy", common + "--policies random=0.5,greedy=0.5 --out {dir}/d.h5", 2, "unknown policy 'greedy'"},
       {"DatasetOutputExists", common + "--transitions 10 --out {dir}/exists.h5", 2, "exists\\.h5: exists; pass --force"},
       {"DatasetObsCacheForeign", "dataset --scenario {scenario} --episode-steps 50 --window-cells 8 --obs-cache {dir}/synth.obscache --transitions 10 --out {dir}/d.h5", 2, "synth\\.obscache: observation cache was built for another"},
