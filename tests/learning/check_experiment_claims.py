@@ -32,38 +32,30 @@ def verdict(s, prefix):
     return next(v for name, _, v in er.claims(s, 64) if name.startswith(prefix))
 
 
-failures = []
-
-
-def expect(what, got, want):
-    if got != want:
-        failures.append(f"{what}: got '{got}', expected '{want}'")
-
-
+INCONCLUSIVE = "inconclusive (CI overlap)"
+# (steps mean, lo, hi, seeds, reached share mean, lo, hi)
 vae_slow = (294, 200, 383, 5, 0.67, 0.6, 0.75)
 raw_slow = (300, 250, 350, 5, 0.6, 0.5, 0.7)
-# The committed quick run's case: "faster" from 2 seeds that reached feasibility at all.
-few = (167, 139, 195, 2, 0.33, 0.2, 0.45)
-s = summary({"raw": raw_slow, "pca-64": few, "ae-64": few, "vae-64": vae_slow})
-expect("(d), 2 seeds", verdict(s, "(d)"), "inconclusive (CI overlap)")
-expect("(f), 2 seeds", verdict(s, "(f)"), "inconclusive (CI overlap)")
-# Faster on enough seeds, but reaching feasibility less often: no verdict either.
-rare = (167, 139, 195, 5, 0.33, 0.2, 0.45)
-s = summary({"raw": raw_slow, "pca-64": rare, "ae-64": rare, "vae-64": vae_slow})
-expect("(d), reached less often", verdict(s, "(d)"), "inconclusive (CI overlap)")
-# Faster on enough seeds and reaching it as often: confirmed; slower: refuted.
-fast = (167, 139, 195, 5, 0.7, 0.6, 0.8)
-s = summary({"raw": raw_slow, "pca-64": fast, "ae-64": fast, "vae-64": vae_slow})
-expect("(d), faster", verdict(s, "(d)"), "confirmed")
 raw_fast = (100, 90, 110, 5, 0.7, 0.6, 0.8)
-s = summary({"raw": raw_fast, "pca-64": fast, "ae-64": fast, "vae-64": vae_slow})
-expect("(f), slower than raw", verdict(s, "(f)"), "refuted")
-# Slower, but reaching feasibility more often: not refuted.
-often = (294, 200, 383, 5, 0.95, 0.9, 1.0)
-s = summary({"raw": raw_fast, "pca-64": often, "ae-64": often, "vae-64": often})
-expect("(f), slower but reaching it more often", verdict(s, "(f)"), "inconclusive (CI overlap)")
+few = (167, 139, 195, 2, 0.33, 0.2, 0.45)    # the committed quick run's centroid: 2 of 5 seeds reached
+rare = (167, 139, 195, 5, 0.33, 0.2, 0.45)   # faster, but reaching feasibility less often
+fast = (167, 139, 195, 5, 0.7, 0.6, 0.8)     # faster, reaching it as often
+often = (294, 200, 383, 5, 0.95, 0.9, 1.0)   # slower, but reaching it more often
+CASES = [  # (what, raw, pca-64 and ae-64, vae-64, claim, verdict)
+    ("2 seeds", raw_slow, few, vae_slow, "(d)", INCONCLUSIVE),
+    ("2 seeds", raw_slow, few, vae_slow, "(f)", INCONCLUSIVE),
+    ("reached less often", raw_slow, rare, vae_slow, "(d)", INCONCLUSIVE),
+    ("faster", raw_slow, fast, vae_slow, "(d)", "confirmed"),
+    ("slower than raw", raw_fast, fast, vae_slow, "(f)", "refuted"),
+    ("slower but reaching it more often", raw_fast, often, often, "(f)", INCONCLUSIVE),
+]
 
+failures = []
+for what, raw, pca_ae, vae, claim, want in CASES:
+    got = verdict(summary({"raw": raw, "pca-64": pca_ae, "ae-64": pca_ae, "vae-64": vae}), claim)
+    if got != want:
+        failures.append(f"{claim}, {what}: got '{got}', expected '{want}'")
 for f in failures:
     print("FAIL", f)
-print(f"{len(failures)} failure(s)")
+print(f"{len(failures)} failure(s) in {len(CASES)} cases")
 sys.exit(1 if failures else 0)
