@@ -89,7 +89,12 @@ TerrainStack resolve_scenario_terrain(const Scenario& s, Progress* progress) {
     p.east_m = s.region.centre_e_m + half_w;
     p.south_m = s.region.centre_n_m - half_h;
     p.north_m = s.region.centre_n_m + half_h;
-    stack = prepare_terrain(p, progress);
+    try {
+      stack = prepare_terrain(p, progress);
+    } catch (const InputError& e) {
+      const std::string origin = s.source_file.empty() ? "scenario '" + s.name + "'" : s.source_file.string();
+      throw InputError(origin + ": terrain.stack = \"auto\" (the region and terrain.margin_m): " + e.what());
+    }
   } else {
     std::filesystem::path path = s.terrain.stack;
     if (path.is_relative() && !s.source_file.empty()) path = s.source_file.parent_path() / path;

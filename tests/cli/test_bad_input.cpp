@@ -64,6 +64,8 @@ void build_inputs(const fs::path& dir) {
              "[region]\ncentre_e_m = 400000.0\ncentre_n_m = 900000.0\nwidth_m = 8000.0\nheight_m = 8000.0\n"
              "[bs]\ne_m = 400000.0\nn_m = 900000.0\n[terrain]\nstack = \"flat.tif\"\n");
   write_text(dir / "water.toml", base + "[terrain]\nstack = \"water.tif\"\n");
+  write_text(dir / "auto_far.toml", "[region]\ncentre_e_m = 100000.0\ncentre_n_m = 100000.0\n"
+                                    "[bs]\ne_m = 100000.0\nn_m = 100000.0\n");  // terrain.stack = "auto"
   write_text(dir / "syntax.toml", "[region\ncentre_e_m = 1\n");
   write_text(dir / "bad_class_table.csv", "code,class\n211,open\n");
   // Sites files of `coverage batch` on flat.tif.
@@ -164,6 +166,7 @@ const BadInput kCases[] = {
   {"ScenarioInfinity", "scenario show {dir}/inf.toml", 2, "freq_ghz", {}},
   {"ScenarioAltitudesInverted", "scenario show {dir}/inverted.toml", 2, "agl", {}},
   {"ScenarioRegionOutsideTerrain", "scenario users --scenario {dir}/outside.toml --out {dir}/users.csv", 2, "outside|region", {"users.csv"}},
+  {"ScenarioAutoTerrainOutsideData", "scenario users --scenario {dir}/auto_far.toml --out {dir}/users.csv", 2, "auto_far\\.toml: terrain\\.stack = \"auto\" \\(the region and terrain\\.margin_m\\): extent .* lies outside all DEM data", {"users.csv"}},
   {"ScenarioUsersOnWater", "scenario users --scenario {dir}/water.toml --out {dir}/users.csv", 2, "land|water", {"users.csv"}},
   // ---- CS-FUB caches
   {"CsfubCacheMissing", "csfub run --scenario {dir}/ok.toml --cache {dir}/nope.csfub --steps 5 --out {dir}/run.csv", 2, "nope\\.csfub", {"run.csv"}},
