@@ -115,7 +115,7 @@ def compare_faster(s, a, b):
 
 
 def ttf_evidence(s, m):
-    mean, lo, hi, n = s.get(m, "ttf_one_steps")
+    n = s.get(m, "ttf_one_steps")[3]
     reached = s.get(m, "ttf_one_reached")[0]
     return f"{m} {fmt_ci(s, m, 'ttf_one_steps', 1)} over {n} seeds (reached {reached:.2f})"
 

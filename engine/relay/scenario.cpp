@@ -95,10 +95,6 @@ void require(bool ok, const Scenario& s, const std::string& key, const std::stri
   }
 }
 
-std::string origin_of(const Scenario& s) {
-  return s.source_file.empty() ? std::string("scenario '" + s.name + "'") : s.source_file.string();
-}
-
 }  // namespace
 
 Scenario parse_scenario(const std::string& toml_text, const std::string& origin) {
@@ -117,6 +113,10 @@ Scenario load_scenario(const std::filesystem::path& path) {
   Scenario s = parse_scenario(os.str(), path.string());
   s.source_file = path;
   return s;
+}
+
+std::string scenario_origin(const Scenario& s) {
+  return s.source_file.empty() ? std::string("scenario '" + s.name + "'") : s.source_file.string();
 }
 
 void validate_scenario(const Scenario& s) {
@@ -185,7 +185,7 @@ std::string csfub_cache_key_text(const Scenario& s) { return config::key_text(s,
 
 GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {
   const GridSpec& tg = terrain.grid;
-  const std::string origin = origin_of(s);
+  const std::string origin = scenario_origin(s);
   const double west = s.region.centre_e_m - 0.5 * s.region.width_m;
   const double north = s.region.centre_n_m + 0.5 * s.region.height_m;
   const double c0 = (west - tg.west_m) / tg.cell_m, r0 = (tg.north_m - north) / tg.cell_m;
@@ -213,7 +213,7 @@ GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {
 }
 
 void validate_scenario_on_terrain(const Scenario& s, const TerrainStack& terrain) {
-  const std::string origin = origin_of(s);
+  const std::string origin = scenario_origin(s);
   const GridSpec g = region_grid(s, terrain);
   const double cell_ratio = s.candidates.spacing_m / g.cell_m;
   if (std::abs(cell_ratio - std::round(cell_ratio)) > 1e-9 || std::round(cell_ratio) < 1)

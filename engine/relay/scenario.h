@@ -184,6 +184,8 @@ Scenario load_scenario(const std::filesystem::path& path);
 Scenario parse_scenario(const std::string& toml_text, const std::string& origin);
 /// Checks the values that need no terrain (finite, positive, ordered). Throws InputError.
 void validate_scenario(const Scenario& s);
+/// How error messages name the scenario: its file, or "scenario '<name>'" for one built in code.
+std::string scenario_origin(const Scenario& s);
 /// The resolved scenario as TOML (every field, defaults included); parse_scenario of the
 /// result gives the same scenario.
 std::string scenario_to_toml(const Scenario& s);

@@ -92,8 +92,8 @@ TerrainStack resolve_scenario_terrain(const Scenario& s, Progress* progress) {
     try {
       stack = prepare_terrain(p, progress);
     } catch (const InputError& e) {
-      const std::string origin = s.source_file.empty() ? "scenario '" + s.name + "'" : s.source_file.string();
-      throw InputError(origin + ": terrain.stack = \"auto\" (the region and terrain.margin_m): " + e.what());
+      throw InputError(scenario_origin(s) + ": terrain.stack = \"auto\" (the region and terrain.margin_m): " +
+                       e.what());
     }
   } else {
     std::filesystem::path path = s.terrain.stack;

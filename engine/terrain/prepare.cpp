@@ -385,8 +385,10 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   SKYRELAY_CHECK(!dem_inputs.empty() && lc_input && mask_input && table_input, "incomplete terrain plan");
   const LandClassTable table = load_land_class_table(table_input->path);
   // Every input opens, with its georeferencing, before the first (slow) warp.
-  for (const TerrainInput* in : dem_inputs) (void)open_dem(in->path);
-  for (const TerrainInput* in : {lc_input, mask_input}) (void)gdal::open_raster(in->path, true);
+  std::vector<gdal::DatasetPtr> dem_datasets;
+  for (const TerrainInput* in : dem_inputs) dem_datasets.push_back(open_dem(in->path));
+  gdal::DatasetPtr mask_ds = gdal::open_raster(mask_input->path, true);
+  gdal::DatasetPtr lc_ds = gdal::open_raster(lc_input->path, true);
 
   progress_begin(progress, "terrain: warping inputs", dem_inputs.size() + 2);
   struct Dem {
@@ -396,11 +398,12 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     std::vector<float> values;
   };
   std::vector<Dem> dems;
-  for (const TerrainInput* in : dem_inputs) {
-    gdal::DatasetPtr ds = open_dem(in->path);
-    Dem d{in, native_cell(*ds, in->path.string(), target, grid), nullptr, {}};
+  for (std::size_t k = 0; k < dem_inputs.size(); ++k) {
+    const TerrainInput* in = dem_inputs[k];
+    GDALDataset& ds = *dem_datasets[k];
+    Dem d{in, native_cell(ds, in->path.string(), target, grid), nullptr, {}};
     d.method = d.native.cell_m() <= grid.cell_m ? "average" : "cubic";
-    d.values = warp_to_grid(*ds, in->path.string(), grid, wkt, d.method);
+    d.values = warp_to_grid(ds, in->path.string(), grid, wkt, d.method);
     spdlog::debug("terrain: {} native cell {:.1f} x {:.1f} m -> {} resampling", in->path.string(), d.native.dx_m,
                   d.native.dy_m, d.method);
     dems.push_back(std::move(d));
@@ -410,18 +413,13 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                    [](const Dem& a, const Dem& b) { return a.native.cell_m() < b.native.cell_m(); });
   if (dems.size() >= kNoDemSource) throw InputError("too many DEM sources (at most 254)");
 
-  std::vector<float> mask;
-  {
-    gdal::DatasetPtr ds = gdal::open_raster(mask_input->path, true);
-    mask = warp_to_grid(*ds, mask_input->path.string(), grid, wkt, "mode");
-    progress_advance(progress);
-  }
-  std::vector<float> codes;
-  {
-    gdal::DatasetPtr ds = gdal::open_raster(lc_input->path, true);
-    codes = warp_to_grid(*ds, lc_input->path.string(), grid, wkt, "mode");
-    progress_advance(progress);
-  }
+  dem_datasets.clear();
+  const std::vector<float> mask = warp_to_grid(*mask_ds, mask_input->path.string(), grid, wkt, "mode");
+  progress_advance(progress);
+  const std::vector<float> codes = warp_to_grid(*lc_ds, lc_input->path.string(), grid, wkt, "mode");
+  progress_advance(progress);
+  mask_ds.reset();
+  lc_ds.reset();
   progress_end(progress);
 
   TerrainStack s;
@@ -484,20 +482,18 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     throw InputError(lc_input->path.string() + ": land-cover code" + (missing_codes.size() > 1 ? "s " : " ") + list +
                      " not in class table " + table_input->path.string());
   }
+  std::string dem_names;  // for the two errors below
+  for (const auto* in : dem_inputs) dem_names += (dem_names.empty() ? "" : ", ") + in->path.string();
   if (no_dem == n) {
-    std::string names;
-    for (const auto* in : dem_inputs) names += (names.empty() ? "" : ", ") + in->path.string();
     throw InputError("extent E " + fmt_num(grid.west_m) + "-" + fmt_num(grid.east_m()) + ", N " +
                      fmt_num(grid.south_m()) + "-" + fmt_num(grid.north_m) + " (EPSG:" + std::to_string(o.epsg) +
-                     ") lies outside all DEM data (" + names + ")");
+                     ") lies outside all DEM data (" + dem_names + ")");
   }
   if (land_void > 0) {
     // A DEM's nodata void (or the edge of its data) on land: 0 m there would be a pit.
-    std::string names;
-    for (const auto* in : dem_inputs) names += (names.empty() ? "" : ", ") + in->path.string();
     const Point2 p = grid.itm_from_cell(static_cast<int>(first_void % static_cast<std::size_t>(grid.cols)),
                                         static_cast<int>(first_void / static_cast<std::size_t>(grid.cols)));
-    throw InputError(names + ": " + std::to_string(land_void) + " cells that the land mask does not mark as ocean " +
+    throw InputError(dem_names + ": " + std::to_string(land_void) + " cells that the land mask does not mark as ocean " +
                      "have no DEM value (nodata voids, or outside every DEM), the first at E " + fmt_num(p.e_m) +
                      ", N " + fmt_num(p.n_m) + "; add a DEM that covers them (a coarser --dem fills a finer one's voids)");
   }
