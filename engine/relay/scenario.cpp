@@ -89,10 +89,7 @@ void for_each_field(S& s, Visitor& v) {
 namespace {
 
 void require(bool ok, const Scenario& s, const std::string& key, const std::string& expect) {
-  if (!ok) {
-    const std::string origin = s.source_file.empty() ? std::string("scenario") : s.source_file.string();
-    throw InputError(origin + ": key '" + key + "': " + expect);
-  }
+  if (!ok) throw InputError(scenario_origin(s) + ": key '" + key + "': " + expect);
 }
 
 }  // namespace
@@ -190,11 +187,14 @@ GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {
   const double north = s.region.centre_n_m + 0.5 * s.region.height_m;
   const double c0 = (west - tg.west_m) / tg.cell_m, r0 = (tg.north_m - north) / tg.cell_m;
   const double nc = s.region.width_m / tg.cell_m, nr = s.region.height_m / tg.cell_m;
+  const std::string extent = num(s.region.width_m) + " x " + num(s.region.height_m) + " m";
+  if (std::round(nc) < 1 || std::round(nr) < 1)
+    throw InputError(origin + ": region (" + extent + ") is smaller than one " + num(tg.cell_m) +
+                     " m terrain cell across");
   auto whole = [](double v) { return std::abs(v - std::round(v)) < 1e-6; };
   if (!whole(c0) || !whole(r0) || !whole(nc) || !whole(nr))
     throw InputError(origin + ": region (centre " + num(s.region.centre_e_m) + ", " + num(s.region.centre_n_m) +
-                     ", " + num(s.region.width_m) + " x " + num(s.region.height_m) +
-                     " m) does not fall on the terrain's " + num(tg.cell_m) + " m cell edges");
+                     ", " + extent + ") does not fall on the terrain's " + num(tg.cell_m) + " m cell edges");
   // The extent check runs in double, before any cast to int: a huge region must give
   // InputError, not an overflowed cell count.
   const double fc0 = std::round(c0), fr0 = std::round(r0), fnc = std::round(nc), fnr = std::round(nr);

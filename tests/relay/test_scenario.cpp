@@ -249,6 +249,12 @@ TEST(Scenario, RegionGridAndTerrainChecks) {
     huge.region.height_m = size;
     EXPECT_THAT(error_on_terrain(huge, t), HasSubstr("lies outside the terrain")) << size;
   }
+  // A region under one cell across is named as such, not blamed on the candidate spacing.
+  for (double size : {1e-300, 100.0}) {
+    Scenario tiny = s;
+    tiny.region.height_m = size;
+    EXPECT_THAT(error_on_terrain(tiny, t), HasSubstr("is smaller than one 400.0 m terrain cell across")) << size;
+  }
   Scenario far = s;
   far.region.centre_e_m = 1e15;
   EXPECT_THAT(error_on_terrain(far, t), HasSubstr("lies outside the terrain"));
@@ -264,6 +270,17 @@ TEST(Scenario, RegionGridAndTerrainChecks) {
   Scenario coarse = s;
   coarse.candidates.spacing_m = 1600;  // 4 cells: 4 x 4 blocks
   EXPECT_NO_THROW(validate_scenario_on_terrain(coarse, t));
+
+  // A scenario built in code (no file) is named in the error.
+  Scenario built = s;
+  built.name = "built-in";
+  built.users.count = 0;
+  try {
+    validate_scenario(built);
+    ADD_FAILURE() << "users.count = 0 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("scenario 'built-in': key 'users.count'"));
+  }
 
   const TerrainStack water = test::flat_terrain(20, 20, 0.0, LandClass::kWater);
   EXPECT_THROW(validate_scenario_on_terrain(s, water), InputError);
