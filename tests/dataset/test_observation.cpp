@@ -4,6 +4,8 @@
 #include <bit>
 #include <cmath>
 #include <fstream>
+#include <iterator>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "dataset/observation.h"
@@ -107,6 +109,25 @@ TEST_F(CacheFixture, SavesLoadsAndRejectsBadFiles) {
     FAIL() << "foreign cache accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("another scenario"), std::string::npos) << e.what();
+  }
+  // A key that parts from the needed one after 20 digits: the message shows both keys to
+  // the first 4-digit group where they differ (24 digits), not a 12-digit prefix they share.
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = bytes.find(a.key());
+    ASSERT_NE(at, std::string::npos);
+    std::string near_key = a.key();
+    near_key[20] = near_key[20] == '0' ? '1' : '0';
+    bytes.replace(at, near_key.size(), near_key);
+    std::ofstream(dir / "near.obscache", std::ios::binary) << bytes;
+    try {
+      (void)ObservationCache::load(dir / "near.obscache", *world, config);
+      FAIL() << "a cache of another key accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("(key " + near_key.substr(0, 24) + ", "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("needs " + a.key().substr(0, 24) + ")"), std::string::npos) << e.what();
+    }
   }
   // Truncated.
   test::write_truncated_copy_bytes(path, dir / "cut.obscache", 1000);
