@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <string>
@@ -83,10 +84,15 @@ std::vector<T> array_of(const std::map<std::string, std::string>& arrays, const 
 }  // namespace skyrelay::test
 
 namespace skyrelay::test {
+/// Every byte of a file.
+inline std::string read_file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
 /// The first `keep` bytes of `src` copied to `dst`.
 inline void write_truncated_copy_bytes(const std::filesystem::path& src, const std::filesystem::path& dst, std::size_t keep) {
-  std::ifstream in(src, std::ios::binary);
-  std::string b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string b = read_file_bytes(src);
   b.resize(std::min(b.size(), keep));
   std::ofstream(dst, std::ios::binary) << b;
 }

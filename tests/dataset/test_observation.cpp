@@ -4,7 +4,6 @@
 #include <bit>
 #include <cmath>
 #include <fstream>
-#include <iterator>
 #include <string>
 #include <nlohmann/json.hpp>
 
@@ -113,8 +112,7 @@ TEST_F(CacheFixture, SavesLoadsAndRejectsBadFiles) {
   // A key that parts from the needed one after 20 digits: the message shows both keys to
   // the first 4-digit group where they differ (24 digits), not a 12-digit prefix they share.
   {
-    std::ifstream in(path, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::string bytes = test::read_file_bytes(path);
     const std::size_t at = bytes.find(a.key());
     ASSERT_NE(at, std::string::npos);
     std::string near_key = a.key();

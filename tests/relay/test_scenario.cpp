@@ -13,22 +13,23 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string error_of(const std::string& toml) {
+/// The InputError message that `f` throws, or "" when it throws none.
+template <class F>
+std::string input_error_of(F&& f) {
   try {
-    (void)parse_scenario(toml, "x.toml");
+    f();
   } catch (const InputError& e) {
     return e.what();
   }
   return "";
 }
 
+std::string error_of(const std::string& toml) {
+  return input_error_of([&] { (void)parse_scenario(toml, "x.toml"); });
+}
+
 std::string error_on_terrain(const Scenario& s, const TerrainStack& t) {
-  try {
-    validate_scenario_on_terrain(s, t);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return input_error_of([&] { validate_scenario_on_terrain(s, t); });
 }
 
 TEST(Scenario, EmptyFileGivesTheDocumentedDefaults) {
@@ -275,12 +276,7 @@ TEST(Scenario, RegionGridAndTerrainChecks) {
   Scenario built = s;
   built.name = "built-in";
   built.users.count = 0;
-  try {
-    validate_scenario(built);
-    ADD_FAILURE() << "users.count = 0 was accepted";
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("scenario 'built-in': key 'users.count'"));
-  }
+  EXPECT_THAT(input_error_of([&] { validate_scenario(built); }), HasSubstr("scenario 'built-in': key 'users.count'"));
 
   const TerrainStack water = test::flat_terrain(20, 20, 0.0, LandClass::kWater);
   EXPECT_THROW(validate_scenario_on_terrain(s, water), InputError);
