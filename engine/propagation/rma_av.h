@@ -7,7 +7,10 @@
 // With d_3D, d_2D in m, h_UT the aerial terminal's height above ground in m and f_c in GHz:
 //   PL_LoS  = max(23.9 - 1.8 log10(h_UT), 20) log10(d_3D) + 20 log10(40 pi f_c / 3)
 //   PL_NLoS = max(PL_LoS, -12 + (35 - 5.3 log10(h_UT)) log10(d_3D) + 20 log10(40 pi f_c / 3))
-// Both for 10 m < h_UT <= 300 m and d_2D <= 10 km (and f_c as in TR 38.901 RMa, 0.5-7 GHz).
+// LoS for 10 m < h_UT <= 300 m, NLoS for 10 m < h_UT <= 40 m (above 40 m Table B-1 makes
+// LoS certain, so the TR gives no NLoS loss there), both for d_2D <= 10 km (and f_c as in
+// TR 38.901 RMa, 0.5-7 GHz). A terrain-blocked link above 40 m still needs a loss: the NLoS
+// formula is extrapolated there, with a warning.
 // Below 10 m the TR prescribes the terrestrial TR 38.901 RMa model, which skyrelay does not
 // implement: the formulas above are extrapolated there with a warning.
 
@@ -34,7 +37,8 @@ struct RmaAvGeometry {
 double rma_av_los_path_loss_db(const RmaAvGeometry& g, double freq_ghz);
 
 /// RMa-AV NLoS path loss, dB (TR 36.777 Table B-2), max(PL_LoS, NLoS formula).
-/// Same validity and checks as rma_av_los_path_loss_db.
+/// Same checks as rma_av_los_path_loss_db, and a warning for h_UT above 40 m, where the TR
+/// defines NLoS no more (validity 10 < h_UT <= 40 m).
 double rma_av_nlos_path_loss_db(const RmaAvGeometry& g, double freq_ghz);
 
 }  // namespace skyrelay

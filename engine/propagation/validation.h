@@ -21,9 +21,10 @@ enum class PropagationWarning : int {
   kRmaAvLowHeight,                 ///< RMa-AV aerial terminal at 1.5-10 m (TR 36.777 uses terrestrial RMa there)
   kRmaAvHighHeight,                ///< RMa-AV aerial terminal above 300 m
   kRmaAvLongDistance,              ///< RMa-AV d_2D beyond 10 km
+  kRmaAvNlosHeight,                ///< RMa-AV NLoS with the aerial terminal above 40 m
   kLargeLandcoverLoss,             ///< a land-cover loss above 40 dB
 };
-inline constexpr int kPropagationWarningCount = 7;
+inline constexpr int kPropagationWarningCount = 8;
 
 /// Logs `message` (spdlog warn) the first time `kind` occurs in this process and
 /// counts every occurrence. Thread-safe and cheap after the first call.

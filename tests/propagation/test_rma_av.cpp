@@ -53,6 +53,7 @@ TEST(RmaAv, TwoTierValidation) {
   const auto far = propagation_warning_count(PropagationWarning::kRmaAvLongDistance);
   const auto high = propagation_warning_count(PropagationWarning::kRmaAvHighHeight);
   const auto freq = propagation_warning_count(PropagationWarning::kRmaAvFrequency);
+  const auto nlos_high = propagation_warning_count(PropagationWarning::kRmaAvNlosHeight);
   EXPECT_NO_THROW((void)rma_av_los_path_loss_db(geometry(1000.0, 5.0, 0.0), 2.0));
   EXPECT_NO_THROW((void)rma_av_los_path_loss_db(geometry(20'000.0, 100.0), 2.0));
   EXPECT_NO_THROW((void)rma_av_los_path_loss_db(geometry(2000.0, 400.0), 2.0));
@@ -61,6 +62,16 @@ TEST(RmaAv, TwoTierValidation) {
   EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvLongDistance), far + 1);
   EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvHighHeight), high + 1);
   EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvFrequency), freq + 1);
+  EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvNlosHeight), nlos_high);  // LoS only so far
+
+  // NLoS is defined up to 40 m only: 40 m is inside, 41 m and the LoS range's 300 m are not.
+  EXPECT_NO_THROW((void)rma_av_nlos_path_loss_db(geometry(2000.0, 40.0), 2.0));
+  EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvNlosHeight), nlos_high);
+  EXPECT_NO_THROW((void)rma_av_nlos_path_loss_db(geometry(2000.0, 41.0), 2.0));
+  EXPECT_NO_THROW((void)rma_av_nlos_path_loss_db(geometry(2000.0, 300.0), 2.0));
+  EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvNlosHeight), nlos_high + 2);
+  EXPECT_NO_THROW((void)rma_av_los_path_loss_db(geometry(2000.0, 300.0), 2.0));
+  EXPECT_EQ(propagation_warning_count(PropagationWarning::kRmaAvNlosHeight), nlos_high + 2);
 }
 
 }  // namespace
