@@ -323,7 +323,11 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
        {x, y}, 0.5);
   y += 24;
   text(fig, std::string("access ") + obstruction_model_name(s.link.access_model) + ", backhaul " +
-                obstruction_model_name(s.link.backhaul_model) + ", k = " + fixed(s.link.k_factor, 3) + ", " + fixed(s.link.freq_ghz, 1) + " GHz",
+                obstruction_model_name(s.link.backhaul_model),
+       {x, y}, 0.5);
+  y += 24;
+  text(fig, "k = " + (std::isinf(s.link.k_factor) ? std::string("inf") : fixed(s.link.k_factor, 3)) + ", " +
+                fixed(s.link.freq_ghz, 1) + " GHz",
        {x, y}, 0.5);
   y += 36;
   const auto b = ep.breakdown();
