@@ -12,8 +12,10 @@ export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 
 stage "ASan+UBSan build"
-# -g1: line tables only (reports keep function, file and line), a lighter compile than -g.
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+# -O1 -g1: ASan's recommended optimisation level, and line tables only (reports keep function,
+# file and line). UBSan's checks make -O2 costly to compile: prepare.cpp took 166 s at -O2 and
+# 92 s at -O1, cmd_terrain.cpp 135 s and 80 s (one core each, side by side).
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DSKYRELAY_SANITIZE=address,undefined -DSKYRELAY_BUILD_BENCHMARKS=OFF -DSKYRELAY_BUILD_LEARNING=OFF >/dev/null
 cmake --build build-asan --parallel "$jobs"
 stage "ASan+UBSan tests"
