@@ -14,8 +14,10 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 stage "ASan+UBSan build"
 # -O1 -g1: ASan's recommended optimisation level, and line tables only (reports keep function,
 # file and line). UBSan's checks make -O2 costly to compile: prepare.cpp took 166 s at -O2 and
-# 92 s at -O1, cmd_terrain.cpp 135 s and 80 s (one core each, side by side).
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+# 92 s at -O1, cmd_terrain.cpp 135 s and 80 s (one core each, side by side). At -O1 GCC 12
+# reports false maybe-uninitialized warnings inside libstdc++'s <regex>; they are silenced here.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG -Wno-maybe-uninitialized" \
   -DSKYRELAY_SANITIZE=address,undefined -DSKYRELAY_BUILD_BENCHMARKS=OFF -DSKYRELAY_BUILD_LEARNING=OFF >/dev/null
 cmake --build build-asan --parallel "$jobs"
 stage "ASan+UBSan tests"

@@ -60,9 +60,10 @@ void check_crash_safety(const CrashCase& c, int kills, unsigned seed) {
     // Whatever landed at an output path must be complete: identical to the reference.
     for (std::size_t i = 0; i < c.outputs.size(); ++i) {
       const fs::path p = dir / c.outputs[i];
-      if (fs::exists(p))
+      if (fs::exists(p)) {
         EXPECT_EQ(read_bytes(p.string()), reference[i])
             << c.name << ": partial " << c.outputs[i] << " after SIGKILL at " << kill_after_s << " s (rc " << rc << ")";
+      }
     }
     ASSERT_EQ(run_to_completion(expand(c.args, dir.path())), 0) << c.name << " re-run failed";
     for (std::size_t i = 0; i < c.outputs.size(); ++i)

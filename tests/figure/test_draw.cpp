@@ -67,8 +67,12 @@ TEST(FigureText, WrapKeepsEveryWordAndTheWidth) {
       joined += (joined.empty() ? "" : " ") + l;
     }
     EXPECT_EQ(words_of(joined), words_of(ascii(s))) << width;
-    if (width == 5000) EXPECT_EQ(lines.size(), 1u);
-    if (width == 120) EXPECT_GT(lines.size(), 5u);
+    if (width == 5000) {
+      EXPECT_EQ(lines.size(), 1u);
+    }
+    if (width == 120) {
+      EXPECT_GT(lines.size(), 5u);
+    }
   }
   EXPECT_EQ(wrap("  ", 1.0, 100).size(), 0u);
   EXPECT_EQ(wrap("unbreakable", 1.0, 5), std::vector<std::string>{"unbreakable"});
