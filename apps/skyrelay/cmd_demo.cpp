@@ -49,15 +49,19 @@ TerrainStack real_terrain(const DemoOptions& o, const fs::path& tif) {
   return std::move(r.stack);
 }
 
-/// A scenario on the synthetic terrain: the default scenario's parameters, with the
-/// region and base station moved onto the synthetic grid.
+/// A scenario on the synthetic terrain: the given scenario's parameters, its region's size
+/// included (cut to 3/4 of the grid, in whole cell pairs, where the grid is smaller), with
+/// the region centred on the grid and the base station 0.3 of the region's size south-west
+/// of its centre.
 Scenario synthetic_scenario(Scenario s, const TerrainStack& t) {
   const Point2 c = t.grid.centre();
-  const double side_m = 0.75 * std::min(t.grid.cols, t.grid.rows) * t.grid.cell_m;
+  const double pair_m = 2 * t.grid.cell_m;
+  const double fit_m = std::floor(0.75 * std::min(t.grid.cols, t.grid.rows) * t.grid.cell_m / pair_m) * pair_m;
   s.name = "synthetic";
   s.region.centre_e_m = c.e_m;
   s.region.centre_n_m = c.n_m;
-  s.region.width_m = s.region.height_m = std::floor(side_m / (2 * t.grid.cell_m)) * 2 * t.grid.cell_m;
+  s.region.width_m = std::min(s.region.width_m, fit_m);
+  s.region.height_m = std::min(s.region.height_m, fit_m);
   s.bs.e_m = c.e_m - 0.3 * s.region.width_m;
   s.bs.n_m = c.n_m - 0.3 * s.region.height_m;
   s.users.start_itm.clear();

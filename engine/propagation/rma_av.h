@@ -38,7 +38,7 @@ double rma_av_los_path_loss_db(const RmaAvGeometry& g, double freq_ghz);
 
 /// RMa-AV NLoS path loss, dB (TR 36.777 Table B-2), max(PL_LoS, NLoS formula).
 /// Same checks as rma_av_los_path_loss_db, and a warning for h_UT above 40 m, where the TR
-/// defines NLoS no more (validity 10 < h_UT <= 40 m).
+/// gives no NLoS loss (its NLoS validity is 10 < h_UT <= 40 m).
 double rma_av_nlos_path_loss_db(const RmaAvGeometry& g, double freq_ghz);
 
 }  // namespace skyrelay

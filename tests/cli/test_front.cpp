@@ -1,12 +1,13 @@
 // The `skyrelay` front end (apps/skyrelay/front.cpp): it answers --version itself,
 // dispatches every command family to the program that runs it, and passes arguments,
-// global flags and exit codes through unchanged.
+// global flags and exit codes through unchanged; and the main job, `demo`, end to end.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <string>
 
+#include "process.h"
 #include "support/test_support.h"
 
 namespace skyrelay::test {
@@ -61,6 +62,26 @@ TEST(Front, GlobalFlagsWorkAfterTheSubcommand) {
   const CommandResult threads = run_skyrelay("scenario users --scenario lough-derg --seed 2 --out " + out +
                                              " --threads 1 --no-progress");
   EXPECT_EQ(threads.exit_code, 0) << threads.output;
+}
+
+// The main job, on the synthetic terrain (the README's command runs it on Ireland; both
+// share every step but the terrain's source): its outputs land, and a second run reuses
+// the CS-FUB cache and writes the same episode.
+TEST(Demo, SyntheticRunWritesItsOutputsAndReusesTheCsfubCache) {
+  TempDir dir;
+  const std::string args = "--no-progress demo --synthetic --episodes 2 --out-dir " + (dir / "d").string();
+  const CommandResult first = run_skyrelay(args);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("SYNTHETIC terrain"), std::string::npos) << first.output;
+  EXPECT_EQ(first.output.find("CS-FUB cache reused"), std::string::npos) << first.output;
+  for (const char* f : {"terrain_synthetic.tif", "coverage_uav120m.tif", "coverage_uav120m.png", "synthetic.csfub",
+                        "csfub.csv", "csfub.png", "csfub.geojson", "users.csv"})
+    EXPECT_GT(fs::exists(dir / "d" / f) ? fs::file_size(dir / "d" / f) : 0u, 0u) << f;
+  const std::string episode = read_bytes((dir / "d" / "csfub.csv").string());
+  const CommandResult second = run_skyrelay(args);
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_NE(second.output.find("CS-FUB cache reused"), std::string::npos) << second.output;
+  EXPECT_EQ(read_bytes((dir / "d" / "csfub.csv").string()), episode);
 }
 
 }  // namespace
