@@ -138,7 +138,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   text(page, "Coverage: RSSI at the receiver (dBm)", cv::Point(pad, 24), 0.7, kInk, 2);
   std::ostringstream sub;
   sub << "TX E " << fixed(raster.tx.e_m, 0) << " N " << fixed(raster.tx.n_m, 0) << ", "
-      << fixed(raster.tx.z_m, 1) << " m AMSL;  k = " << (std::isinf(raster.k_factor) ? std::string("inf") : fixed(raster.k_factor, 4))
+      << fixed(raster.tx.z_m, 1) << " m AMSL;  k = " << fixed(raster.k_factor, 4)
       << ";  " << fixed(g.cell_m, 0) << " m cells;  hillshade x" << fixed(options.shading.z_factor, 0);
   text(page, sub.str(), cv::Point(pad, 46), 0.45, kInk, 1);
 

@@ -28,7 +28,8 @@ inline const cv::Scalar kNoteInk(80, 80, 80);    ///< secondary text: notes, att
 /// UTF-8 sequence) becomes "?".
 std::string ascii(const std::string& text);
 
-/// `v` printed in fixed notation with `digits` decimals (figure labels).
+/// `v` printed in fixed notation with `digits` decimals (figure labels); an infinite `v`
+/// (k = inf) prints as "inf".
 std::string fixed(double v, int digits);
 
 /// Length for a scale bar: the largest 1, 2 or 5 times a power of ten that is at most

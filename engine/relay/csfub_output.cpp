@@ -326,8 +326,7 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
                 obstruction_model_name(s.link.backhaul_model),
        {x, y}, 0.5);
   y += 24;
-  text(fig, "k = " + (std::isinf(s.link.k_factor) ? std::string("inf") : fixed(s.link.k_factor, 3)) + ", " +
-                fixed(s.link.freq_ghz, 1) + " GHz",
+  text(fig, "k = " + fixed(s.link.k_factor, 3) + ", " + fixed(s.link.freq_ghz, 1) + " GHz",
        {x, y}, 0.5);
   y += 36;
   const auto b = ep.breakdown();

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "core/error.h"
@@ -53,6 +54,7 @@ TEST(FigureText, FixedRoundsToTheDigitsAsked) {
   EXPECT_EQ(fixed(2.5, 0), "2");  // round half to even, as printf does
   EXPECT_EQ(fixed(0.05, 1), "0.1");
   EXPECT_EQ(fixed(1234567.0, 1), "1234567.0");
+  EXPECT_EQ(fixed(std::numeric_limits<double>::infinity(), 3), "inf");  // k = inf in the figures' legends
 }
 
 TEST(FigureText, WrapKeepsEveryWordAndTheWidth) {
