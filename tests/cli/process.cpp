@@ -5,8 +5,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 extern char** environ;
@@ -39,11 +37,5 @@ int wait_exit(pid_t pid) {
 
 int run_to_completion(const std::vector<std::string>& args) { return wait_exit(spawn_skyrelay(args)); }
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
 
 }  // namespace skyrelay::test

@@ -13,7 +13,5 @@ pid_t spawn_skyrelay(const std::vector<std::string>& args);
 int wait_exit(pid_t pid);
 /// Runs to completion and returns the exit code.
 int run_to_completion(const std::vector<std::string>& args);
-/// Reads a whole file.
-std::string read_bytes(const std::string& path);
 
 }  // namespace skyrelay::test

@@ -45,7 +45,7 @@ void check_crash_safety(const CrashCase& c, int kills, unsigned seed) {
   std::vector<std::string> reference;
   for (const auto& o : c.outputs) {
     ASSERT_TRUE(fs::exists(ref_dir / o)) << o;
-    reference.push_back(read_bytes((ref_dir / o).string()));
+    reference.push_back(read_file_bytes((ref_dir / o).string()));
   }
 
   std::mt19937 rng(seed);
@@ -61,13 +61,13 @@ void check_crash_safety(const CrashCase& c, int kills, unsigned seed) {
     for (std::size_t i = 0; i < c.outputs.size(); ++i) {
       const fs::path p = dir / c.outputs[i];
       if (fs::exists(p)) {
-        EXPECT_EQ(read_bytes(p.string()), reference[i])
+        EXPECT_EQ(read_file_bytes(p.string()), reference[i])
             << c.name << ": partial " << c.outputs[i] << " after SIGKILL at " << kill_after_s << " s (rc " << rc << ")";
       }
     }
     ASSERT_EQ(run_to_completion(expand(c.args, dir.path())), 0) << c.name << " re-run failed";
     for (std::size_t i = 0; i < c.outputs.size(); ++i)
-      EXPECT_EQ(read_bytes((dir / c.outputs[i]).string()), reference[i])
+      EXPECT_EQ(read_file_bytes((dir / c.outputs[i]).string()), reference[i])
           << c.name << ": re-run after kill at " << kill_after_s << " s differs in " << c.outputs[i];
     // Nothing but the outputs survives the re-run: no temporary or partial files.
     auto names = list_dir(dir.path());

@@ -24,7 +24,7 @@ std::vector<std::string> outputs_of(const std::vector<std::string>& args, const 
       a.push_back(s);
     }
     EXPECT_EQ(run_to_completion(a), 0);
-    bytes.push_back(read_bytes((dir / output).string()));
+    bytes.push_back(read_file_bytes((dir / output).string()));
   }
   return bytes;
 }

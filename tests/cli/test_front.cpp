@@ -77,11 +77,11 @@ TEST(Demo, SyntheticRunWritesItsOutputsAndReusesTheCsfubCache) {
   for (const char* f : {"terrain_synthetic.tif", "coverage_uav120m.tif", "coverage_uav120m.png", "synthetic.csfub",
                         "csfub.csv", "csfub.png", "csfub.geojson", "users.csv"})
     EXPECT_GT(fs::exists(dir / "d" / f) ? fs::file_size(dir / "d" / f) : 0u, 0u) << f;
-  const std::string episode = read_bytes((dir / "d" / "csfub.csv").string());
+  const std::string episode = read_file_bytes((dir / "d" / "csfub.csv").string());
   const CommandResult second = run_skyrelay(args);
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_NE(second.output.find("CS-FUB cache reused"), std::string::npos) << second.output;
-  EXPECT_EQ(read_bytes((dir / "d" / "csfub.csv").string()), episode);
+  EXPECT_EQ(read_file_bytes((dir / "d" / "csfub.csv").string()), episode);
 }
 
 }  // namespace

@@ -18,12 +18,6 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
 
 /// terrain synth --cols 64 --rows 56: E 500000-525600, N 777600-800000.
 fs::path small_terrain(const TempDir& dir) {
@@ -43,8 +37,8 @@ TEST(BatchCli, WritesOneGeoTiffPerSiteAndAnIndexAndResumes) {
   EXPECT_THAT(r.output, HasSubstr("ETA"));
   EXPECT_THAT(r.output, HasSubstr("2 sites (2 computed, 0 kept)"));
   EXPECT_TRUE(fs::exists(dir / "out" / "n1.tif"));
-  const std::string n2 = read_all(dir / "out" / "n2.tif");
-  const std::string index = read_all(dir / "out" / "index.csv");
+  const std::string n2 = read_file_bytes(dir / "out" / "n2.tif");
+  const std::string index = read_file_bytes(dir / "out" / "index.csv");
   EXPECT_THAT(index, HasSubstr("site,file,threshold_dbm,cells_in_radius,cells_at_or_above,seconds,status\nn1,n1.tif,"));
   EXPECT_THAT(index, HasSubstr("computed\nn2,n2.tif,"));
 
@@ -65,7 +59,7 @@ TEST(BatchCli, WritesOneGeoTiffPerSiteAndAnIndexAndResumes) {
   r = run_skyrelay(args);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("2 sites (0 computed, 2 kept)"));
-  EXPECT_EQ(read_all(dir / "out" / "n2.tif"), n2);
+  EXPECT_EQ(read_file_bytes(dir / "out" / "n2.tif"), n2);
   // Another power changes the run's key: both are computed again.
   r = run_skyrelay(args + " --tx-power-dbm 30");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -88,7 +82,7 @@ TEST(BenchCli, PrintsOneTableAndTheSameFiguresAsJson) {
                         "RSSI raster, knife-edge", "RSSI raster, deygout", "RSSI raster, constant",
                         "RSSI raster, rma-av", "CS-FUB", "skipped"})
     EXPECT_THAT(r.output, HasSubstr(s));
-  const auto j = nlohmann::json::parse(read_all(dir / "b.json"));
+  const auto j = nlohmann::json::parse(read_file_bytes(dir / "b.json"));
   EXPECT_GT(j["los_rays"]["rays"].get<long>(), 0);
   EXPECT_EQ(j["los_rays"]["mismatch"].get<long>(), 0);
   EXPECT_EQ(j["los_raster"]["sweep_vs_rays_mismatch"].get<long>(), 0);

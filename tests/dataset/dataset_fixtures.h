@@ -5,7 +5,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <memory>
 #include <string>
@@ -13,6 +12,7 @@
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "relay/relay_fixtures.h"
+#include "support/test_support.h"
 #include "terrain/synthetic.h"
 
 namespace skyrelay::test {
@@ -84,12 +84,6 @@ std::vector<T> array_of(const std::map<std::string, std::string>& arrays, const 
 }  // namespace skyrelay::test
 
 namespace skyrelay::test {
-/// Every byte of a file.
-inline std::string read_file_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 /// The first `keep` bytes of `src` copied to `dst`.
 inline void write_truncated_copy_bytes(const std::filesystem::path& src, const std::filesystem::path& dst, std::size_t keep) {
   std::string b = read_file_bytes(src);

@@ -209,10 +209,6 @@ TEST(Evaluator, NoPolicyScoresAboveTheBound) {
   EXPECT_THROW(eval::evaluate_baseline(w, "teleport", seeds, 1, 10), InputError);
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   small_dataset();  // writes synth.toml and synth.tif
@@ -229,9 +225,9 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   for (const char* f : {"results.csv", "summary.csv", "episodes.csv", "timings.csv", "REPORT.md", "fig1_csfub_map.png",
                         "fig2_coverage.png", "fig3_breakdown.png", "fig4_time_to_feasible.png", "fig5_latent_ablation.png"})
     EXPECT_TRUE(fs::exists(dir / "one" / f)) << f;
-  EXPECT_NE(read_text(dir / "one" / "REPORT.md").find("| claim | measured evidence | verdict |"), std::string::npos);
+  EXPECT_NE(read_file_bytes(dir / "one" / "REPORT.md").find("| claim | measured evidence | verdict |"), std::string::npos);
   // 2 seeds x (pca-4, 6 baselines) = 14 jobs.
-  const std::string timings = read_text(dir / "one" / "timings.csv");
+  const std::string timings = read_file_bytes(dir / "one" / "timings.csv");
   EXPECT_EQ(std::count(timings.begin(), timings.end(), '\n'), 15) << timings;
 
   const CommandResult s1 = run_skyrelay(common + "--shard 1/2 --out " + (dir / "two").string());
@@ -245,8 +241,8 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   const CommandResult col = run_skyrelay("--no-progress experiment --python " SKYRELAY_TEST_PYTHON " --collect " +
                                          (dir / "two").string());
   ASSERT_EQ(col.exit_code, 0) << col.output;
-  EXPECT_EQ(read_text(dir / "two" / "summary.csv"), read_text(dir / "one" / "summary.csv"));
-  EXPECT_EQ(read_text(dir / "two" / "results.csv"), read_text(dir / "one" / "results.csv"));
+  EXPECT_EQ(read_file_bytes(dir / "two" / "summary.csv"), read_file_bytes(dir / "one" / "summary.csv"));
+  EXPECT_EQ(read_file_bytes(dir / "two" / "results.csv"), read_file_bytes(dir / "one" / "results.csv"));
 
   // A second run finds every job done; a folder of another profile is refused.
   const CommandResult again = run_skyrelay(common + "--out " + (dir / "one").string());
@@ -271,7 +267,7 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   EXPECT_NE(neither.output.find("give exactly one of --run RUN and --baseline NAME"), std::string::npos) << neither.output;
 
   // Standing oracle scores 1 and no policy more, in the collected summary too.
-  std::istringstream in(read_text(dir / "one" / "summary.csv"));
+  std::istringstream in(read_file_bytes(dir / "one" / "summary.csv"));
   std::string line;
   while (std::getline(in, line)) {
     if (line.find(",normalised_return,") == std::string::npos) continue;

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <fstream>
 #include <regex>
 #include <sstream>
 
@@ -20,10 +19,6 @@ namespace skyrelay::test {
 namespace {
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 std::string train_args(const fs::path& out, const std::string& extra, int steps = 300) {
   return "--no-progress --threads 1 train --data " + small_dataset().string() + " --out " + out.string() +
@@ -42,9 +37,9 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   EXPECT_NE(rest.output.find("resuming at step 130"), std::string::npos) << rest.output;
   EXPECT_NE(rest.output.find("reusing the encoded dataset"), std::string::npos) << rest.output;
 
-  const std::string csv = read_text(dir / "full" / "train.csv");
+  const std::string csv = read_file_bytes(dir / "full" / "train.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7) << csv;  // header + steps 50..300
-  EXPECT_EQ(read_text(dir / "part" / "train.csv"), csv);
+  EXPECT_EQ(read_file_bytes(dir / "part" / "train.csv"), csv);
   const auto a = encoders::Checkpoint::read(dir / "full" / "cql.ckpt", "cql", rl::kCqlFormatVersion);
   const auto b = encoders::Checkpoint::read(dir / "part" / "cql.ckpt", "cql", rl::kCqlFormatVersion);
   for (const char* name :

@@ -96,11 +96,7 @@ TEST(RelayCli, UsersPrecomputeAndRunEndToEnd) {
 TEST(RelayCli, RegionOutsideTheTerrain) {
   CliFixture f;
   const std::string s = f.write("far.toml", "");
-  std::string text;
-  {
-    std::ifstream in(s);
-    text.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string text = test::read_file_bytes(s);
   const auto pos = text.find("centre_e_m = ");
   text.replace(pos, text.find('\n', pos) - pos, "centre_e_m = 700000");
   std::ofstream(s) << text;
@@ -187,8 +183,7 @@ TEST(RelayCli, TruncatedCacheAndCacheOfAnotherScenario) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // Truncated copy.
   {
-    std::ifstream in(f.dir / "good.csfub", std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const std::string bytes = test::read_file_bytes(f.dir / "good.csfub");
     std::ofstream(f.dir / "cut.toml.csfub", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   }
   r = test::run_skyrelay("-q csfub run --scenario " + s + " --cache " + (f.dir / "cut.toml.csfub").string() +
@@ -198,11 +193,7 @@ TEST(RelayCli, TruncatedCacheAndCacheOfAnotherScenario) {
   // Another scenario: the base station moved by one cell.
   const Scenario base = test::scenario_on(f.terrain, 2);
   const std::string other = f.write("other.toml", "");
-  std::string text;
-  {
-    std::ifstream in(other);
-    text.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string text = test::read_file_bytes(other);
   const std::string from = "e_m = " + std::to_string(static_cast<long long>(base.bs.e_m));
   const auto pos = text.find("[bs]\ne_m = ");
   ASSERT_NE(pos, std::string::npos);

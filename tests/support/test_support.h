@@ -43,4 +43,7 @@ std::filesystem::path source_dir();
 /// Files in a directory (names only), to assert that no partial output was left.
 std::vector<std::string> list_dir(const std::filesystem::path& dir);
 
+/// Every byte of a file; "" when it cannot be opened.
+std::string read_file_bytes(const std::filesystem::path& path);
+
 }  // namespace skyrelay::test

@@ -6,8 +6,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
-#include <iterator>
 
 #include "core/error.h"
 #include "raster_fixtures.h"
@@ -21,10 +19,6 @@ namespace fs = std::filesystem;
 using test::RasterSpec;
 using test::TinyWorld;
 
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 void write_bytes(const fs::path& p, const std::string& bytes) { test::write_file_text(p, bytes); }
 
@@ -98,7 +92,7 @@ TEST(TerrainStackMetadata, SameDataAtAnotherPathGivesIdenticalBytes) {
 
   for (const char* ext : {".tif", ".json", ".png"}) {
     const std::string name = std::string("terrain") + ext;
-    EXPECT_EQ(read_bytes(w.dir / "a" / name), read_bytes(w.dir / "b" / name)) << name;
+    EXPECT_EQ(test::read_file_bytes(w.dir / "a" / name), test::read_file_bytes(w.dir / "b" / name)) << name;
   }
   for (const auto& [key, value] : b.stack.metadata) {
     EXPECT_EQ(value.find(w.dir.path().string()), std::string::npos) << key << " = " << value;
@@ -114,7 +108,7 @@ TEST(TerrainCache, SidecarsLeftByAnotherRunAreRewritten) {
   w.add_dem("dem.tif", RasterSpec{}, dem_value);
   const fs::path out = w.dir / "t.tif", png = terrain_sidecar(out, ".png"), json = terrain_sidecar(out, ".json");
   const PrepareResult a = prepare_terrain_cached(w.options, out);
-  const std::string png_a = read_bytes(png), json_a = read_bytes(json), tif_a = read_bytes(out);
+  const std::string png_a = test::read_file_bytes(png), json_a = test::read_file_bytes(json), tif_a = test::read_file_bytes(out);
 
   // Run B (another extent) built elsewhere: its PNG and JSON differ from A's.
   PrepareOptions ob = w.options;
@@ -122,8 +116,8 @@ TEST(TerrainCache, SidecarsLeftByAnotherRunAreRewritten) {
   const fs::path out_b = w.dir / "b.tif";
   const PrepareResult b = prepare_terrain_cached(ob, out_b);
   ASSERT_NE(b.cache_key, a.cache_key);
-  const std::string png_b = read_bytes(terrain_sidecar(out_b, ".png"));
-  const std::string json_b = read_bytes(terrain_sidecar(out_b, ".json"));
+  const std::string png_b = test::read_file_bytes(terrain_sidecar(out_b, ".png"));
+  const std::string json_b = test::read_file_bytes(terrain_sidecar(out_b, ".json"));
   ASSERT_NE(png_b, png_a);
 
   // B killed after its PNG and JSON, before its GeoTIFF: A's GeoTIFF with B's sidecars.
@@ -132,9 +126,9 @@ TEST(TerrainCache, SidecarsLeftByAnotherRunAreRewritten) {
   const PrepareResult both = prepare_terrain_cached(w.options, out);
   EXPECT_TRUE(both.reused) << "the GeoTIFF itself is A's";
   EXPECT_NE(both.reason.find("rewritten"), std::string::npos) << both.reason;
-  EXPECT_EQ(read_bytes(png), png_a);
-  EXPECT_EQ(read_bytes(json), json_a) << "rewritten sidecars equal those of a fresh build";
-  EXPECT_EQ(read_bytes(out), tif_a);
+  EXPECT_EQ(test::read_file_bytes(png), png_a);
+  EXPECT_EQ(test::read_file_bytes(json), json_a) << "rewritten sidecars equal those of a fresh build";
+  EXPECT_EQ(test::read_file_bytes(out), tif_a);
 
   // B killed after its PNG only: the PNG is newer than A's JSON.
   write_bytes(png, png_b);
@@ -142,7 +136,7 @@ TEST(TerrainCache, SidecarsLeftByAnotherRunAreRewritten) {
   const PrepareResult png_only = prepare_terrain_cached(w.options, out);
   EXPECT_TRUE(png_only.reused);
   EXPECT_NE(png_only.reason.find("PNG is newer"), std::string::npos) << png_only.reason;
-  EXPECT_EQ(read_bytes(png), png_a);
+  EXPECT_EQ(test::read_file_bytes(png), png_a);
 
   // A consistent set is left untouched.
   const auto json_time = fs::last_write_time(json);
@@ -154,13 +148,13 @@ TEST(TerrainCache, SidecarsLeftByAnotherRunAreRewritten) {
   // A missing or unparsable JSON is rewritten too.
   write_bytes(json, "{ not json");
   EXPECT_TRUE(prepare_terrain_cached(w.options, out).reused);
-  EXPECT_EQ(read_bytes(json), json_a);
+  EXPECT_EQ(test::read_file_bytes(json), json_a);
 }
 
 /// Writes a synthetic stack and returns its bytes.
 std::string full_stack_bytes(const fs::path& path) {
   write_terrain_stack(make_synthetic_terrain({.cols = 300, .rows = 300, .seed = 5}), path);
-  return read_bytes(path);
+  return test::read_file_bytes(path);
 }
 
 TEST(TerrainTruncated, CutShortStacksAndDemsAreReportedAsTruncated) {
@@ -178,7 +172,7 @@ TEST(TerrainTruncated, CutShortStacksAndDemsAreReportedAsTruncated) {
   // The same as a DEM input of prepare.
   TinyWorld w;
   w.add_dem("dem.tif", RasterSpec{}, dem_value);
-  const std::string dem = read_bytes(w.options.dems[0]);
+  const std::string dem = test::read_file_bytes(w.options.dems[0]);
   write_bytes(w.dir / "truncated.tif", dem.substr(0, 600));
   w.options.dems = {w.dir / "truncated.tif"};
   const std::string m = input_error_of([&] { (void)prepare_terrain(w.options); });

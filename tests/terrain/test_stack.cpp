@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 
 #include <cpl_string.h>
 #include <gdal.h>
@@ -158,8 +157,7 @@ TEST(TerrainStackLoad, RejectsBadFilesWithOneLineNamingTheFile) {
   // A truncated stack: valid header, missing tiles.
   write_terrain_stack(make_synthetic_terrain({.cols = 300, .rows = 300, .seed = 5}), dir / "full.tif");
   {
-    std::ifstream in(dir / "full.tif", std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const std::string bytes = test::read_file_bytes(dir / "full.tif");
     test::write_file_text(dir / "truncated.tif", bytes.substr(0, bytes.size() / 2));
   }
   expect_input_error_naming([&] { (void)load_terrain_stack(dir / "truncated.tif"); }, dir / "truncated.tif");

@@ -1,8 +1,6 @@
 // The seeded synthetic terrain generator.
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <iterator>
 
 #include "core/error.h"
 #include "support/test_support.h"
@@ -11,10 +9,6 @@
 namespace skyrelay {
 namespace {
 
-std::string file_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 TEST(SyntheticTerrain, SameSeedSameStackOtherSeedOtherStack) {
   const TerrainStack a = make_synthetic_terrain({.seed = 42});
@@ -73,8 +67,8 @@ TEST(SyntheticTerrain, CliWritesIdenticalBytesForTheSameSeed) {
   }
   const auto r = test::run_skyrelay("-q terrain synth --seed 10 --cols 64 --rows 48 --out '" + (dir / "c.tif").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(file_bytes(dir / "a.tif"), file_bytes(dir / "b.tif"));
-  EXPECT_NE(file_bytes(dir / "a.tif"), file_bytes(dir / "c.tif"));
+  EXPECT_EQ(test::read_file_bytes(dir / "a.tif"), test::read_file_bytes(dir / "b.tif"));
+  EXPECT_NE(test::read_file_bytes(dir / "a.tif"), test::read_file_bytes(dir / "c.tif"));
   const TerrainStack loaded = load_terrain_stack(dir / "a.tif");
   SyntheticTerrainOptions o;
   o.seed = 9;
