@@ -20,7 +20,8 @@ TEST(Front, VersionIsAnsweredWithoutTheEngine) {
   // version: --version loads nothing of the engine.
   TempDir dir;
   fs::copy_file(SKYRELAY_BINARY_PATH, dir / "skyrelay");
-  const CommandResult r = run_command("'" + (dir / "skyrelay").string() + "' --version");
+  const std::string front = "'" + (dir / "skyrelay").native() + "'";
+  const CommandResult r = run_command(front + " --version");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output.rfind("skyrelay ", 0), 0u) << r.output;
   EXPECT_EQ(run_skyrelay("--version").output, r.output);
@@ -29,7 +30,8 @@ TEST(Front, VersionIsAnsweredWithoutTheEngine) {
 TEST(Front, MissingProgramIsOneClearLine) {
   TempDir dir;
   fs::copy_file(SKYRELAY_BINARY_PATH, dir / "skyrelay");
-  const CommandResult r = run_command("'" + (dir / "skyrelay").string() + "' scenario show lough-derg");
+  const std::string front = "'" + (dir / "skyrelay").native() + "'";
+  const CommandResult r = run_command(front + " scenario show lough-derg");
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("[error] " + (dir / "skyrelay-engine").string() + ": cannot run it"), std::string::npos)
       << r.output;
