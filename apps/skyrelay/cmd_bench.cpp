@@ -140,8 +140,7 @@ void run_bench(const BenchOptions& o) {
   if (o.repeats < 1) throw InputError("--repeats " + std::to_string(o.repeats) + ": expected at least 1");
   require_finite(o.radius_m, "--radius-m");
   if (o.radius_m <= 0) throw InputError("--radius-m: expected a radius > 0 m");
-  require_finite(o.tx_agl_m, "--tx-agl");
-  if (o.tx_agl_m < 0) throw InputError("--tx-agl " + std::to_string(o.tx_agl_m) + ": expected a height >= 0 m");
+  validate_terminal_heights(o.tx_agl_m, CoverageOptions{}.rx_agl_m);
   if (!o.json.empty()) { AtomicOutput probe(o.json); }
 
   // ---- terrain -----------------------------------------------------------------------------

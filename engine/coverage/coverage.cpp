@@ -6,12 +6,22 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "core/error.h"
 #include "core/parallel.h"
 #include "propagation/rma_av.h"
 
 namespace skyrelay {
+
+void validate_terminal_heights(double tx_agl_m, double rx_agl_m) {
+  for (const auto& [height_m, who] : {std::pair{tx_agl_m, "transmitter"}, std::pair{rx_agl_m, "receiver"}})
+    if (!std::isfinite(height_m) || height_m < 0.0) {
+      std::ostringstream os;
+      os << who << " height " << height_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
+      throw InputError(os.str());
+    }
+}
 
 void validate_coverage_options(const CoverageOptions& o, const TerrainStack& terrain) {
   std::ostringstream os;
@@ -26,14 +36,7 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
        << terrain.grid.north_m << ")";
     throw InputError(os.str());
   }
-  if (!std::isfinite(o.tx_agl_m) || o.tx_agl_m < 0.0) {
-    os << "transmitter height " << o.tx_agl_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
-    throw InputError(os.str());
-  }
-  if (!std::isfinite(o.rx_agl_m) || o.rx_agl_m < 0.0) {
-    os << "receiver height " << o.rx_agl_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
-    throw InputError(os.str());
-  }
+  validate_terminal_heights(o.tx_agl_m, o.rx_agl_m);
   if (std::isnan(o.radius_m) || o.radius_m < 0.0) {
     os << "coverage radius " << o.radius_m << " m: expected a radius >= 0 m (inf: the whole grid)";
     throw InputError(os.str());

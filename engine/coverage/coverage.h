@@ -40,6 +40,11 @@ struct CoverageRaster {
 /// terminal inside the ground), radius >= 0 (+inf: every cell), budget and model in range.
 void validate_coverage_options(const CoverageOptions& options, const TerrainStack& terrain);
 
+/// The height checks of validate_coverage_options, which need no terrain: throws
+/// InputError unless tx_agl_m and rx_agl_m are finite and >= 0. Commands that load the
+/// terrain after parsing (bench) call it first.
+void validate_terminal_heights(double tx_agl_m, double rx_agl_m);
+
 /// Look of the coverage PNG.
 struct CoverageFigureOptions {
   double contour_dbm = -90.0;     ///< RSSI threshold drawn as a contour (tau_a), dBm

@@ -157,7 +157,7 @@ const BadInput kCases[] = {
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: cannot read the sites file", {"batch"}},
   // ---- bench
   {"BenchNoSites", "bench --terrain {dir}/flat.tif --sites 0 --json {dir}/bench.json", 2, "--sites 0: expected at least 1 site", {"bench.json"}},
-  {"BenchNegativeTxHeight", "bench --terrain {dir}/flat.tif --tx-agl -5 --json {dir}/bench.json", 2, "--tx-agl -5.000000: expected a height >= 0 m", {"bench.json"}},
+  {"BenchNegativeTxHeight", "bench --terrain {dir}/flat.tif --tx-agl -5 --json {dir}/bench.json", 2, "transmitter height -5 m AGL: expected a finite height >= 0 m", {"bench.json"}},
   // ---- scenarios
   {"ScenarioMissing", "scenario show {dir}/nope.toml", 2, "nope", {}},
   {"ScenarioSyntaxError", "scenario show {dir}/syntax.toml", 2, "syntax\\.toml", {}},
