@@ -197,11 +197,7 @@ TEST(CsfubBound, CachedAgreesWithExactOnSyntheticHills) {
   for (std::size_t i = 0; i < cache.grid().size(); ++i) ASSERT_EQ(cache.backhaul_ok(i), exact.grid_backhaul_ok(i));
 }
 
-std::vector<char> read_bytes(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
-void write_bytes(const std::filesystem::path& p, const std::vector<char>& b) {
+void write_bytes(const std::filesystem::path& p, const std::string& b) {
   std::ofstream f(p, std::ios::binary);
   f.write(b.data(), static_cast<std::streamsize>(b.size()));
 }
@@ -236,7 +232,7 @@ TEST(CsfubCacheFile, RoundTripResumeAndRejection) {
   CsfubPrecomputeOptions fresh;
   fresh.out = dir / "fresh.csfub";
   (void)CsfubCache::compute(w, fresh);
-  EXPECT_EQ(read_bytes(file), read_bytes(fresh.out));
+  EXPECT_EQ(test::read_file_bytes(file), test::read_file_bytes(fresh.out));
 
   const CsfubCache loaded = CsfubCache::load(file, w);
   ASSERT_EQ(loaded.words(), mem.words());
@@ -245,17 +241,17 @@ TEST(CsfubCacheFile, RoundTripResumeAndRejection) {
   EXPECT_EQ(loaded.key(), mem.key());
 
   // Truncated, corrupt, not a cache, another scenario.
-  std::vector<char> bytes = read_bytes(file);
-  std::vector<char> cut(bytes.begin(), bytes.end() - 100);
+  std::string bytes = test::read_file_bytes(file);
+  std::string cut(bytes.begin(), bytes.end() - 100);
   write_bytes(dir / "cut.csfub", cut);
   EXPECT_THAT(load_error(dir / "cut.csfub", w), HasSubstr("truncated"));
-  write_bytes(dir / "head.csfub", std::vector<char>(bytes.begin(), bytes.begin() + 40));
+  write_bytes(dir / "head.csfub", std::string(bytes.begin(), bytes.begin() + 40));
   EXPECT_THAT(load_error(dir / "head.csfub", w), HasSubstr("truncated"));
-  std::vector<char> bad = bytes;
+  std::string bad = bytes;
   bad[bad.size() / 2] ^= 0x10;
   write_bytes(dir / "bad.csfub", bad);
   EXPECT_THAT(load_error(dir / "bad.csfub", w), HasSubstr("corrupt"));
-  write_bytes(dir / "text.csfub", std::vector<char>(300, 'x'));
+  write_bytes(dir / "text.csfub", std::string(300, 'x'));
   EXPECT_THAT(load_error(dir / "text.csfub", w), HasSubstr("not a skyrelay CS-FUB cache"));
   HillWorld other(3, 800.0);
   EXPECT_THAT(load_error(file, *other.world), HasSubstr("another scenario"));
@@ -269,7 +265,7 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   CsfubPrecomputeOptions fresh;
   fresh.out = dir / "fresh.csfub";
   (void)CsfubCache::compute(w, fresh);
-  const std::vector<char> expect = read_bytes(fresh.out);
+  const std::string expect = test::read_file_bytes(fresh.out);
 
   const auto file = dir / "c.csfub";
   const auto side = dir / "c.csfub.partial";
@@ -277,7 +273,7 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   o.out = file;
   o.max_new_blocks = 4;
   EXPECT_THROW((void)CsfubCache::compute(w, o), RunError);
-  const std::vector<char> good = read_bytes(side);
+  const std::string good = test::read_file_bytes(side);
   ASSERT_GT(good.size(), 1000u);
   // A sidecar of the same scenario from a run that was interrupted elsewhere.
   HillWorld other(3, 800.0);
@@ -286,15 +282,15 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   oo.out = other_file;
   oo.max_new_blocks = 2;
   EXPECT_THROW((void)CsfubCache::compute(*other.world, oo), RunError);
-  const std::vector<char> foreign = read_bytes(dir / "o.csfub.partial");
+  const std::string foreign = test::read_file_bytes(dir / "o.csfub.partial");
 
-  std::vector<char> flipped = good;
+  std::string flipped = good;
   flipped[good.size() / 2] ^= 0x01;                                  // a bit flip inside a record
-  const std::vector<std::pair<std::string, std::vector<char>>> damaged{
-      {"half-written record", std::vector<char>(good.begin(), good.end() - 37)},
+  const std::vector<std::pair<std::string, std::string>> damaged{
+      {"half-written record", std::string(good.begin(), good.end() - 37)},
       {"bit flip", flipped},
-      {"header only, cut", std::vector<char>(good.begin(), good.begin() + 50)},
-      {"not a sidecar", std::vector<char>(good.size(), 'x')},
+      {"header only, cut", std::string(good.begin(), good.begin() + 50)},
+      {"not a sidecar", std::string(good.size(), 'x')},
       {"another scenario's sidecar", foreign},
       {"empty", {}},
   };
@@ -303,7 +299,7 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   for (const auto& [what, bytes] : damaged) {
     write_bytes(side, bytes);
     (void)CsfubCache::compute(w, o);
-    EXPECT_EQ(read_bytes(file), expect) << what;
+    EXPECT_EQ(test::read_file_bytes(file), expect) << what;
     EXPECT_FALSE(std::filesystem::exists(side)) << what;
     std::filesystem::remove(file);
   }
@@ -314,7 +310,7 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   write_bytes(side, good);
   o.resume = true;
   (void)CsfubCache::compute(w, o);
-  EXPECT_EQ(read_bytes(file), expect);
+  EXPECT_EQ(test::read_file_bytes(file), expect);
 }
 
 TEST(CsfubOutputs, CsvGeoJsonAndFigure) {
