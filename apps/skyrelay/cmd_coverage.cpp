@@ -147,7 +147,7 @@ void run_batch(const BatchState& st) {
     const double eta_s = elapsed_s / static_cast<double>(done) * static_cast<double>(total - done);
     const std::string who = mpi.parallel() ? fmt::format("rank {}: ", mpi.rank()) : std::string();
     spdlog::info("{}[{}/{}] {}: {} ({} of {} cells >= {} dBm, {:.3f} s); ETA {:.1f} s", who, done, total, r.name,
-                 r.reused ? "valid, kept" : "computed", r.cells_at_or_above, r.cells_in_radius, batch.threshold_dbm,
+                 r.reused ? "reused" : "computed", r.cells_at_or_above, r.cells_in_radius, batch.threshold_dbm,
                  r.seconds, eta_s);
   };
   const std::vector<BatchSiteResult> mine = run_coverage_batch(scene, sites, batch, out_dir, log_site,

@@ -14,10 +14,8 @@
 namespace skyrelay {
 namespace fs = std::filesystem;
 
-namespace {
-// Removes "<final>.tmp-<pid>" files left by processes that no longer exist (a run killed
-// by SIGKILL or a power cut cannot clean up after itself).
-void remove_stale_temps(const fs::path& final_path) {
+// A run killed by SIGKILL or a power cut cannot clean up after itself.
+void remove_stale_temporaries(const fs::path& final_path) {
   std::error_code ec;
   fs::path dir = final_path.parent_path();
   if (dir.empty()) dir = ".";
@@ -32,6 +30,8 @@ void remove_stale_temps(const fs::path& final_path) {
     if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) fs::remove(entry.path(), ec);
   }
 }
+
+namespace {
 
 void fsync_path(const fs::path& p, int flags) {
   const int fd = ::open(p.c_str(), flags);
@@ -59,7 +59,7 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
     throw InputError(final_.string() + ": output directory '" + dir.string() + "' is not writable");
   if (fs::is_directory(final_, ec))
     throw InputError(final_.string() + ": output path is a directory");
-  remove_stale_temps(final_);
+  remove_stale_temporaries(final_);
   temp_ = final_;
   temp_ += ".tmp-" + std::to_string(::getpid());
   fs::remove(temp_, ec);

@@ -34,6 +34,15 @@ class AtomicOutput {
   bool committed_ = false;
 };
 
+/// Removes the "<final>.tmp-<pid>" files of `final_path` whose process no longer exists
+/// (AtomicOutput does it for the target it writes; a run that keeps a finished target
+/// instead of writing it calls this).
+void remove_stale_temporaries(const std::filesystem::path& final_path);
+
+/// Longest name `final` for which AtomicOutput's "<final>.tmp-<pid>" still fits a file
+/// name (255 bytes on Linux's file systems), with room for any pid.
+inline constexpr std::size_t kMaxAtomicFileNameBytes = 255 - 16;
+
 /// True if `name` can be used as a file name as it is, on every system skyrelay runs on:
 /// letters, digits, '.', '_' and '-' only, and neither "." nor "..".
 [[nodiscard]] bool is_file_name_safe(const std::string& name);

@@ -71,7 +71,17 @@ double parse_number(const std::string& text, const std::filesystem::path& csv, i
   return v;
 }
 
-bool valid_name(const std::string& s) { return s != "index" && is_file_name_safe(s); }
+/// Why `name` cannot name a site's files ("<name>.tif" beside index.csv), or "".
+std::string bad_name_reason(const std::string& name) {
+  if (name == "." || name == "..") return "'" + name + "' names a folder, not a file";
+  if (name == "index") return "'index' is reserved for the batch's index.csv";
+  if (!is_file_name_safe(name))
+    return "expected a file-name-safe site name (letters, digits, '.', '_', '-'), got '" + name + "'";
+  if (name.size() + 4 > kMaxAtomicFileNameBytes)  // "<name>.tif"
+    return "a name of " + std::to_string(name.size()) + " characters: expected at most " +
+           std::to_string(kMaxAtomicFileNameBytes - 4) + " (the file name limit)";
+  return "";
+}
 
 }  // namespace
 
@@ -88,6 +98,7 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
   int line = 0, header_line = 0;
   while (std::getline(in, text)) {
     ++line;
+    if (line == 1 && text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark
     const std::string t = trim(text);
     if (t.empty() || t[0] == '#') continue;
     std::vector<std::string> cells = split_csv(t);
@@ -129,15 +140,15 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
     s.line = line;
     const std::size_t ci = col.at("name");
     s.name = cells[ci];
-    if (!valid_name(s.name))
-      bad_cell(csv, line, ci, "name", "expected a file-name-safe site name (letters, digits, '.', '_', '-'), got '" +
-                                           s.name + "'");
+    if (const std::string why = bad_name_reason(s.name); !why.empty()) bad_cell(csv, line, ci, "name", why);
     if (!names.insert(s.name).second) bad_cell(csv, line, ci, "name", "site name '" + s.name + "' given twice");
     if (wgs84) {
       const double lon = parse_number(cells[col.at("lon")], csv, line, col.at("lon"), "lon");
       const double lat = parse_number(cells[col.at("lat")], csv, line, col.at("lat"), "lat");
-      if (lon < -180 || lon > 180) bad_cell(csv, line, col.at("lon"), "lon", "expected degrees in -180..180");
-      if (lat < -90 || lat > 90) bad_cell(csv, line, col.at("lat"), "lat", "expected degrees in -90..90");
+      if (lon < -180 || lon > 180)
+        bad_cell(csv, line, col.at("lon"), "lon", "expected degrees in -180..180, got '" + cells[col.at("lon")] + "'");
+      if (lat < -90 || lat > 90)
+        bad_cell(csv, line, col.at("lat"), "lat", "expected degrees in -90..90, got '" + cells[col.at("lat")] + "'");
       s.tx_itm = wgs84->forward(lon, lat);
     } else {
       s.tx_itm = {parse_number(cells[col.at("e_m")], csv, line, col.at("e_m"), "e_m"),
@@ -152,6 +163,7 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
       os << "(" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") lies outside the terrain (E "
          << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
          << terrain.grid.north_m << ")";
+      if (wgs84) os << " (are lon and lat swapped?)";
       bad_cell(csv, line, pc, header[pc], os.str());
     }
     const std::size_t ca = col.at("agl_m");
@@ -250,6 +262,7 @@ std::vector<BatchSiteResult> run_coverage_batch(
     if (!options.force) old = read_coverage_geotiff(path, terrain.grid, kBatchKeyItem);
     if (old && old->metadata_value == key) {
       r.reused = true;
+      remove_stale_temporaries(path);  // of a killed run that was rewriting it
       for (std::size_t i = 0; i < old->los.size(); ++i) {
         if (old->los[i] == 255.0f) continue;
         ++r.cells_in_radius;

@@ -11,14 +11,16 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "propagation/rma_av.h"
+#include "propagation/validation.h"
 
 namespace skyrelay {
 
 void validate_terminal_heights(double tx_agl_m, double rx_agl_m) {
   for (const auto& [height_m, who] : {std::pair{tx_agl_m, "transmitter"}, std::pair{rx_agl_m, "receiver"}})
-    if (!std::isfinite(height_m) || height_m < 0.0) {
+    if (!std::isfinite(height_m) || height_m < 0.0 || height_m > kMaxTerminalHeightM) {
       std::ostringstream os;
-      os << who << " height " << height_m << " m AGL: expected a finite height >= 0 m (below 0 is inside the ground)";
+      os << who << " height " << height_m << " m AGL: expected a finite height in 0.." << kMaxTerminalHeightM
+         << " m (below 0 is inside the ground)";
       throw InputError(os.str());
     }
 }
@@ -40,6 +42,18 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
   if (std::isnan(o.radius_m) || o.radius_m < 0.0) {
     os << "coverage radius " << o.radius_m << " m: expected a radius >= 0 m (inf: the whole grid)";
     throw InputError(os.str());
+  }
+  // The one receiver that can coincide with the transmitter: the one of the cell whose
+  // centre the transmitter stands on (every raster holds it, as radius >= 0).
+  if (const auto cell = terrain.grid.cell_from_itm(o.tx_itm.e_m, o.tx_itm.n_m)) {
+    const auto [c, r] = *cell;
+    const Point2 p = terrain.grid.itm_from_cell(c, r);
+    const double z_m = terrain.surface_elevation_m(p.e_m, p.n_m);
+    if (p.e_m == o.tx_itm.e_m && p.n_m == o.tx_itm.n_m && z_m + o.tx_agl_m == z_m + o.rx_agl_m) {
+      os << "transmitter coincides with the receiver of cell (" << c << ", " << r
+         << "): give tx and rx different heights";
+      throw InputError(os.str());
+    }
   }
   validate_link_budget(o.budget);
   validate_link_model(o.model);
@@ -98,12 +112,6 @@ CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOption
         if (los == 255) continue;
         const Point2 p = grid.itm_from_cell(c, r);
         const Point3 rx{p.e_m, p.n_m, terrain.surface_elevation_m(p.e_m, p.n_m) + options.rx_agl_m};
-        if (distance_3d_m(out.tx, rx) <= 0.0) {
-          std::ostringstream os;
-          os << "transmitter coincides with the receiver of cell (" << c << ", " << r
-             << "): give tx and rx different heights";
-          throw InputError(os.str());
-        }
         out.rssi_dbm[i] = static_cast<float>(
             links.evaluate_known_los(out.tx, rx, los == 1, budget).rssi_dbm);
       }

@@ -36,12 +36,13 @@ struct CoverageRaster {
 };
 
 /// Throws InputError unless `options` is usable on `terrain`: transmitter inside the
-/// grid and finite, tx_agl_m and rx_agl_m finite and >= 0 (a negative height puts a
-/// terminal inside the ground), radius >= 0 (+inf: every cell), budget and model in range.
+/// grid and finite, tx_agl_m and rx_agl_m as validate_terminal_heights says (a negative
+/// height puts a terminal inside the ground), radius >= 0 (+inf: every cell), budget and model in range.
 void validate_coverage_options(const CoverageOptions& options, const TerrainStack& terrain);
 
 /// The height checks of validate_coverage_options, which need no terrain: throws
-/// InputError unless tx_agl_m and rx_agl_m are finite and >= 0. Commands that load the
+/// InputError unless tx_agl_m and rx_agl_m are finite, >= 0 and at most
+/// kMaxTerminalHeightM (propagation/validation.h). Commands that load the
 /// terrain after parsing (bench) call it first.
 void validate_terminal_heights(double tx_agl_m, double rx_agl_m);
 

@@ -50,9 +50,15 @@ void validate_link_model(const LinkModel& m) {
 }
 
 void validate_link_budget(const LinkBudget& b) {
-  require_finite_value(b.tx_power_dbm, "transmit power (dBm)");
-  require_finite_value(b.tx_gain_dbi, "transmit antenna gain (dBi)");
-  require_finite_value(b.rx_gain_dbi, "receive antenna gain (dBi)");
+  auto in_range = [](double v, double lo, double hi, const char* what, const char* unit) {
+    if (std::isfinite(v) && v >= lo && v <= hi) return;
+    std::ostringstream os;
+    os << what << " " << v << " " << unit << ": expected a finite value in " << lo << ".." << hi << " " << unit;
+    throw InputError(os.str());
+  };
+  in_range(b.tx_power_dbm, kMinPowerDbm, kMaxPowerDbm, "transmit power", "dBm");
+  in_range(b.tx_gain_dbi, kMinGainDbi, kMaxGainDbi, "transmit antenna gain", "dBi");
+  in_range(b.rx_gain_dbi, kMinGainDbi, kMaxGainDbi, "receive antenna gain", "dBi");
   validate_frequency_ghz(b.freq_ghz);
 }
 

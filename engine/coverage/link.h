@@ -70,7 +70,8 @@ struct LinkModel {
 /// Throws InputError unless every field of `model` is in range (constant >= 0 dB and
 /// finite, Deygout edges 1..3, land-cover losses finite and >= 0).
 void validate_link_model(const LinkModel& model);
-/// Throws InputError unless power and gains are finite and the frequency is in range.
+/// Throws InputError unless power and gains lie in their hard ranges (kMinPowerDbm..
+/// kMaxPowerDbm, kMinGainDbi..kMaxGainDbi; NaN and inf are outside) and the frequency in its.
 void validate_link_budget(const LinkBudget& budget);
 
 /// A LinkBudget validated once (validate_link_budget), with its wavelength. The per-link

@@ -44,6 +44,13 @@ inline void require_finite_value(double v, const char* what) {
 
 /// Hard range of a carrier frequency, GHz.
 inline constexpr double kMinFreqGhz = 0.001, kMaxFreqGhz = 1000.0;
+/// Hard ranges of a link budget and of terminal heights, shared by every command that
+/// takes them (coverage, batch sites, bench, scenarios). Beyond them the models mean
+/// nothing, and the geometry leaves what float32 rays and the CS-FUB's path-loss bound
+/// can hold: a 1e19 m mast stopped Embree, a 1e39 dBm transmitter made every RSSI +inf.
+inline constexpr double kMinPowerDbm = -50.0, kMaxPowerDbm = 90.0;  ///< transmit powers
+inline constexpr double kMinGainDbi = -30.0, kMaxGainDbi = 60.0;    ///< antenna gains
+inline constexpr double kMaxTerminalHeightM = 10'000.0;             ///< heights above ground, m
 
 /// Checks a carrier frequency, GHz. Hard range 0.001-1000 GHz (InputError outside);
 /// warns (kFrequencyOutsideValidated) outside 0.03-100 GHz.

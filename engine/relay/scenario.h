@@ -12,6 +12,7 @@
 #include "core/progress.h"
 #include "core/units.h"
 #include "coverage/link.h"
+#include "propagation/validation.h"
 #include "terrain/terrain_stack.h"
 
 namespace skyrelay {
@@ -20,14 +21,10 @@ namespace skyrelay {
 inline constexpr const char* kDefaultScenarioName = "lough-derg";
 /// Upper limit of an episode's length T, steps (uav.steps and every --steps option).
 inline constexpr int kMaxEpisodeSteps = 1'000'000;
-/// Accepted ranges of scenario values (validate_scenario). Beyond them the models mean
-/// nothing, and the geometry leaves what float32 rays and the CS-FUB's path-loss bound
-/// can hold: a 1e19 m mast stopped Embree, a 1e6 m/s user walked for minutes a step.
-inline constexpr double kMaxTerminalHeightM = 10'000.0;  ///< bs.mast_m, users.height_m, uav.max_agl_m
+/// Accepted ranges of scenario values (validate_scenario), besides the powers, gains and
+/// heights of propagation/validation.h: a 1e6 m/s user walked for minutes a step.
 inline constexpr double kMaxUserSpeedMps = 100.0;        ///< users.speed_mps
 inline constexpr double kMaxStepSeconds = 3'600.0;       ///< uav.dt_s
-inline constexpr double kMinPowerDbm = -50.0, kMaxPowerDbm = 90.0;        ///< transmit powers
-inline constexpr double kMinGainDbi = -30.0, kMaxGainDbi = 60.0;          ///< antenna gains
 inline constexpr double kMinThresholdDbm = -200.0, kMaxThresholdDbm = 50.0;  ///< tau_access, tau_backhaul
 
 /// The operating region: an axis-aligned rectangle in the terrain CRS (EPSG:2157). Its

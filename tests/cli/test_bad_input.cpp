@@ -143,6 +143,8 @@ const BadInput kCases[] = {
   {"CoverageTxLonLatSwapped", "coverage --terrain {dir}/flat.tif --tx-lonlat 53.5,-8 --out {dir}/cov.tif", 2, "--tx-lonlat 53\\.5,-8 \\(lon, lat\\) lies outside the terrain .*flat\\.tif \\(is it LON,LAT, not LAT,LON\\?\\)", {"cov.tif"}},
   {"CoverageTxHeightNaN", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl nan --out {dir}/cov.tif", 2, "nan|finite", {"cov.tif"}},
   {"CoverageTxInsideGround", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl -10 --out {dir}/cov.tif", 2, "ground|agl|>= 0", {"cov.tif"}},
+  {"CoverageTxTooHigh", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl 1e12 --out {dir}/cov.tif", 2, "transmitter height 1e\\+12 m AGL: expected a finite height in 0\\.\\.10000 m", {"cov.tif"}},
+  {"CoveragePowerOutOfRange", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-power-dbm 1e39 --out {dir}/cov.tif", 2, "transmit power 1e\\+39 dBm: expected a finite value in -50\\.\\.90 dBm", {"cov.tif"}},
   {"CoverageNegativeRadius", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --radius-m -5 --out {dir}/cov.tif", 2, "radius", {"cov.tif"}},
   {"CoverageTxNotANumber", "coverage --terrain {dir}/flat.tif --tx 568000,abc --out {dir}/cov.tif", 2, "--tx", {"cov.tif"}},
   {"CoverageBadK", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --k -1 --out {dir}/cov.tif", 2, "--k", {"cov.tif"}},
@@ -157,7 +159,7 @@ const BadInput kCases[] = {
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: cannot read the sites file", {"batch"}},
   // ---- bench
   {"BenchNoSites", "bench --terrain {dir}/flat.tif --sites 0 --json {dir}/bench.json", 2, "--sites 0: expected at least 1 site", {"bench.json"}},
-  {"BenchNegativeTxHeight", "bench --terrain {dir}/flat.tif --tx-agl -5 --json {dir}/bench.json", 2, "transmitter height -5 m AGL: expected a finite height >= 0 m", {"bench.json"}},
+  {"BenchNegativeTxHeight", "bench --terrain {dir}/flat.tif --tx-agl -5 --json {dir}/bench.json", 2, "transmitter height -5 m AGL: expected a finite height in 0\\.\\.10000 m", {"bench.json"}},
   // ---- scenarios
   {"ScenarioMissing", "scenario show {dir}/nope.toml", 2, "nope", {}},
   {"ScenarioSyntaxError", "scenario show {dir}/syntax.toml", 2, "syntax\\.toml", {}},

@@ -30,16 +30,10 @@ TerrainStack small_terrain() {
 
 void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
 
 /// index.csv without its seconds column (the only column that is a timing).
 std::string index_without_seconds(const fs::path& p) {
-  std::istringstream in(read_all(p));
+  std::istringstream in(test::read_file_bytes(p));
   std::string line, out;
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
@@ -128,15 +122,32 @@ INSTANTIATE_TEST_SUITE_P(
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,nan\n", ":2: column 4 'agl_m': expected a finite number"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,-3\n", ":2: column 4 'agl_m': expected a height >= 0 m"},
         BadSites{"name,e_m,n_m,agl_m\na,1,2,30\n", ":2: column 2 'e_m': site at \\(1, 2\\) lies outside the terrain"},
-        BadSites{"name,lon,lat,agl_m\na,53.5,-8,30\n", ":2: column 2 'lon': site at lon, lat \\(53.5, -8\\), \\(.*\\) lies outside the terrain"},
+        BadSites{"name,lon,lat,agl_m\na,53.5,-8,30\n", ":2: column 2 'lon': site at lon, lat \\(53.5, -8\\), \\(.*\\) lies outside the terrain .* \\(are lon and lat swapped\\?\\)"},
+        BadSites{"name,lon,lat,agl_m\na,-8,93.5,30\n", ":2: column 3 'lat': expected degrees in -90..90, got '93.5'"},
+        BadSites{"name,lon,lat,agl_m\na,-188,53,30\n", ":2: column 2 'lon': expected degrees in -180..180, got '-188'"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,30\na,506000,795000,30\n", ":3: column 1 'name': site name 'a' given twice"},
         BadSites{"name,e_m,n_m,agl_m\na/b,505000,795000,30\n", ":2: column 1 'name': expected a file-name-safe"},
+        BadSites{"name,e_m,n_m,agl_m\nindex,505000,795000,30\n", ":2: column 1 'name': 'index' is reserved for the batch's index.csv"},
+        BadSites{"name,e_m,n_m,agl_m\n..,505000,795000,30\n", ":2: column 1 'name': '..' names a folder, not a file"},
+        // "<name>.tif" fits a file name, "<name>.tif.tmp-<pid>" would not.
+        BadSites{"name,e_m,n_m,agl_m\n" + std::string(245, 'n') + ",505000,795000,30\n",
+                 ":2: column 1 'name': a name of 245 characters: expected at most 235 \\(the file name limit\\)"},
         BadSites{"name,e_m,n_m,agl_m,height\n", ":1: column 5 'height': unknown column"},
         BadSites{"name,e_m,agl_m\n", ":1: header lacks column 'n_m'"},
         BadSites{"name,e_m,n_m,lon,lat,agl_m\n", ":1: header gives both"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000\n", ":2: 3 columns, the header \\(line 1\\) has 4"},
         BadSites{"name,e_m,n_m,agl_m,model\na,505000,795000,30,foo\n", ":2: column 5 'model': expected knife-edge"},
         BadSites{"name,e_m,n_m,agl_m\n", "holds no site"}));
+
+TEST(BatchSites, AUtf8ByteOrderMarkBeforeTheHeaderIsSkipped) {
+  // As spreadsheets write "CSV UTF-8".
+  test::TempDir dir;
+  const TerrainStack t = small_terrain();
+  write_text(dir / "sites.csv", "\xEF\xBB\xBFname,e_m,n_m,agl_m\nhill,505000,795000,60\n");
+  const auto sites = read_coverage_sites(dir / "sites.csv", t);
+  ASSERT_EQ(sites.size(), 1u);
+  EXPECT_EQ(sites[0].name, "hill");
+}
 
 TEST(BatchSites, MissingFileIsAnInputError) {
   const TerrainStack t = small_terrain();
@@ -179,22 +190,35 @@ TEST(Batch, EachSiteEqualsItsSingleRasterAndTheIndexCountsCells) {
   }
 }
 
-TEST(Batch, RmaAvLimitsStopTheBatchBeforeAnySite) {
-  // Every raster checks RMa-AV's hard limits before its first cell; a batch checks every
-  // site before its first raster, so nothing is written.
-  test::TempDir dir;
+TEST(Batch, RmaAvLimitsAndOtherBadSitesStopTheBatchBeforeAnySite) {
+  // Every raster checks its options (RMa-AV's hard limits among them) before its first
+  // cell; a batch checks every site before its first raster, so nothing is written.
   const TerrainStack t = small_terrain();
-  write_text(dir / "sites.csv", "name,e_m,n_m,agl_m,tx_power_dbm,model\na,505000,795000,60,,\n"
-                                "b,510000,790000,600,,rma-av\n");
   const LosScene scene(t);
-  try {
-    (void)run_coverage_batch(scene, read_coverage_sites(dir / "sites.csv", t), small_options(), dir / "out");
-    ADD_FAILURE() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("site 'b' (line 3): RMa-AV: aerial terminal height 600 m AGL (the higher of "
-                                    "transmitter and receiver) is outside 1.5-500 m"));
+  const std::string head = "name,e_m,n_m,agl_m,tx_power_dbm,model\na,505000,795000,60,,\n";
+  // (510200, 790200) is a cell centre: a site there at the receivers' height (2 m here)
+  // stands on its own cell's receiver.
+  CoverageBatchOptions batch = small_options();
+  batch.site_defaults.rx_agl_m = 2.0;
+  for (const auto& [row, message] : std::vector<std::pair<std::string, std::string>>{
+           {"b,510000,790000,600,,rma-av\n", "site 'b' (line 3): RMa-AV: aerial terminal height 600 m AGL (the higher "
+                                             "of transmitter and receiver) is outside 1.5-500 m"},
+           {"b,510200,790200,2,,\n",
+            "site 'b' (line 3): transmitter coincides with the receiver of cell (25, 24)"},
+           {"b,510000,790000,60,1e39,\n", "site 'b' (line 3): transmit power 1e+39 dBm: expected a finite value in "
+                                          "-50..90 dBm"},
+           {"b,510000,790000,1e12,,\n", "site 'b' (line 3): transmitter height 1e+12 m AGL: expected a finite "
+                                        "height in 0..10000 m"}}) {
+    test::TempDir dir;
+    write_text(dir / "sites.csv", head + row);
+    try {
+      (void)run_coverage_batch(scene, read_coverage_sites(dir / "sites.csv", t), batch, dir / "out");
+      ADD_FAILURE() << "expected InputError for " << row;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(message));
+    }
+    EXPECT_FALSE(fs::exists(dir / "out")) << row;
   }
-  EXPECT_FALSE(fs::exists(dir / "out"));
   // d_2D beyond 50 km: a 64 km square grid, the transmitter in a corner (159 cells of 400 m
   // from the far corner on both axes: 89,944 m).
   SyntheticTerrainOptions big;
@@ -224,15 +248,19 @@ TEST(Batch, ResumeKeepsValidSitesAndRecomputesChangedOrDamagedOnes) {
   const LosScene scene(t);
   CoverageBatchOptions o = small_options();
   const auto first = run_coverage_batch(scene, sites, o, dir / "out");
-  const std::string hill = read_all(dir / "out" / "hill.tif");
+  const std::string hill = test::read_file_bytes(dir / "out" / "hill.tif");
 
+  // A temporary file of a killed run that was rewriting a site: a rerun that keeps the
+  // site removes it (the pid is above Linux's pid_max, so no process holds it).
+  write_text(dir / "out" / "hill.tif.tmp-99999999", "half a tiff");
   auto again = run_coverage_batch(scene, sites, o, dir / "out");
   for (const auto& r : again) EXPECT_TRUE(r.reused) << r.name;
+  EXPECT_FALSE(fs::exists(dir / "out" / "hill.tif.tmp-99999999"));
   for (std::size_t i = 0; i < again.size(); ++i) {
     EXPECT_EQ(again[i].cells_at_or_above, first[i].cells_at_or_above);
     EXPECT_EQ(again[i].cells_in_radius, first[i].cells_in_radius);
   }
-  EXPECT_EQ(read_all(dir / "out" / "hill.tif"), hill);
+  EXPECT_EQ(test::read_file_bytes(dir / "out" / "hill.tif"), hill);
 
   // A changed site parameter, a damaged file, and --force each recompute.
   sites[1].tx_agl_m = 90.0;
@@ -245,7 +273,7 @@ TEST(Batch, ResumeKeepsValidSitesAndRecomputesChangedOrDamagedOnes) {
   o.force = true;
   again = run_coverage_batch(scene, sites, o, dir / "out");
   for (const auto& r : again) EXPECT_FALSE(r.reused) << r.name;
-  EXPECT_EQ(read_all(dir / "out" / "hill.tif"), hill);
+  EXPECT_EQ(test::read_file_bytes(dir / "out" / "hill.tif"), hill);
 }
 
 TEST(Batch, KeyChangesWithEveryParameter) {
@@ -296,9 +324,9 @@ TEST(Batch, ShardsTogetherGiveTheSameFilesAndIndex) {
   }
   write_batch_index(decode_batch_results(bytes), o.threshold_dbm, dir / "two" / "index.csv");
   for (const char* f : {"hill.tif", "valley.tif", "edge.tif"})
-    EXPECT_EQ(read_all(dir / "one" / f), read_all(dir / "two" / f)) << f;
+    EXPECT_EQ(test::read_file_bytes(dir / "one" / f), test::read_file_bytes(dir / "two" / f)) << f;
   EXPECT_EQ(index_without_seconds(dir / "one" / "index.csv"), index_without_seconds(dir / "two" / "index.csv"));
-  EXPECT_THAT(read_all(dir / "one" / "index.csv"),
+  EXPECT_THAT(test::read_file_bytes(dir / "one" / "index.csv"),
               HasSubstr("site,file,threshold_dbm,cells_in_radius,cells_at_or_above,seconds,status\nhill,hill.tif,-90,"));
   o.shard_index = 2;
   EXPECT_THROW((void)run_coverage_batch(scene, sites, o, dir / "bad"), InputError);

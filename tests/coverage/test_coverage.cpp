@@ -134,6 +134,10 @@ TEST(Coverage, RejectsBadInput) {
   bad([](CoverageOptions& o) { o.radius_m = std::nan(""); });
   bad([](CoverageOptions& o) { o.budget.freq_ghz = 0.0; });
   bad([](CoverageOptions& o) { o.budget.tx_power_dbm = std::nan(""); });
+  bad([](CoverageOptions& o) { o.budget.tx_power_dbm = 1e39; });  // finite, but every RSSI would be +inf
+  bad([](CoverageOptions& o) { o.budget.tx_gain_dbi = 1e39; });
+  bad([](CoverageOptions& o) { o.budget.rx_gain_dbi = -1e39; });
+  bad([](CoverageOptions& o) { o.tx_agl_m = 1e12; });
   bad([](CoverageOptions& o) { o.tx_agl_m = o.rx_agl_m; });  // tx coincides with its own cell's receiver
   CoverageOptions zero = fc.options;
   zero.radius_m = 0.0;  // only the tx cell's centre (the tx stands on it)
