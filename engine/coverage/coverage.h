@@ -84,7 +84,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
 struct CoverageGeotiffContents {
   std::string metadata_value;      ///< the metadata item asked for ("" if absent)
   std::vector<float> rssi_dbm;     ///< band 1
-  std::vector<float> los;          ///< band 2 (1, 0, 255)
+  std::vector<float> los;          ///< band 2: 1, 0, and 255 where the file holds NaN (outside the radius)
 };
 
 /// Reads a GeoTIFF written by write_coverage_geotiff, with its metadata item `key`.

@@ -2,6 +2,7 @@
 #include <cpl_error.h>
 #include <gdal_priv.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -60,14 +61,16 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     ds->SetGeoTransform(gt);
     if (!terrain.crs_wkt.empty()) ds->SetProjection(terrain.crs_wkt.c_str());
 
-    // A GeoTIFF holds one nodata value for all its bands (the GDAL_NODATA tag), so the
-    // file's nodata is NaN, the RSSI band's; the LOS band marks cells outside the radius
-    // with the value 255, as its description and the metadata say.
-    ds->GetRasterBand(1)->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+    // A GeoTIFF holds one nodata value for all its bands (the GDAL_NODATA tag): NaN, which
+    // both bands hold outside the radius, so GIS tools mask the same cells in each.
+    constexpr float kNoData = std::numeric_limits<float>::quiet_NaN();
+    ds->GetRasterBand(1)->SetNoDataValue(kNoData);
     write_band(*ds, 1, raster.rssi_dbm, g, "rssi_dbm", path);
     ds->GetRasterBand(1)->SetUnitType("dBm");
-    std::vector<float> los(raster.los.begin(), raster.los.end());
-    write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, 255 outside radius)", path);
+    std::vector<float> los(raster.los.size());
+    std::transform(raster.los.begin(), raster.los.end(), los.begin(),
+                   [](std::uint8_t v) { return v == 255 ? kNoData : static_cast<float>(v); });
+    write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, nodata outside radius)", path);
 
     // Provenance first (the terrain's sources and attributions), then this product's keys.
     for (const auto& [key, value] : terrain.metadata)
@@ -99,7 +102,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
         {"tx_power_dbm", num(options.budget.tx_power_dbm)},
         {"tx_gain_dbi", num(options.budget.tx_gain_dbi)},
         {"rx_gain_dbi", num(options.budget.rx_gain_dbi)},
-        {"los_values", "1 visible, 0 blocked, 255 outside the radius (band 2)"},
+        {"los_values", "1 visible, 0 blocked, NaN (nodata) outside the radius (band 2)"},
         {"rssi_formula", "P_tx + G_tx + G_rx - path_loss - obstruction - landcover"},
         {"terrain_hash", terrain.content_hash()},
     };
@@ -134,8 +137,11 @@ std::optional<CoverageGeotiffContents> read_coverage_geotiff(const std::filesyst
     if (ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, grid.cols, grid.rows, c.rssi_dbm.data(), grid.cols, grid.rows,
                                        GDT_Float32, 0, 0) == CE_None &&
         ds->GetRasterBand(2)->RasterIO(GF_Read, 0, 0, grid.cols, grid.rows, c.los.data(), grid.cols, grid.rows,
-                                       GDT_Float32, 0, 0) == CE_None)
+                                       GDT_Float32, 0, 0) == CE_None) {
+      for (float& l : c.los)
+        if (std::isnan(l)) l = 255.0f;
       out = std::move(c);
+    }
   }
   ds.reset();
   CPLPopErrorHandler();

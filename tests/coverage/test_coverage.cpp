@@ -2,6 +2,7 @@
 
 #include <gdal_priv.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -177,7 +178,11 @@ TEST(CoverageGeoTiff, RoundTripsBandsAndMetadata) {
   ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, 8, 8, rssi.data(), 8, 8, GDT_Float32, 0, 0), CE_None);
   ASSERT_EQ(ds->GetRasterBand(2)->RasterIO(GF_Read, 0, 0, 8, 8, los.data(), 8, 8, GDT_Float32, 0, 0), CE_None);
   for (std::size_t i = 0; i < 64; ++i) {
-    EXPECT_EQ(los[i], static_cast<float>(cov.los[i]));
+    if (cov.los[i] == 255) {  // outside the radius: nodata in both bands
+      EXPECT_TRUE(std::isnan(los[i])) << i;
+    } else {
+      EXPECT_EQ(los[i], static_cast<float>(cov.los[i]));
+    }
     if (std::isnan(cov.rssi_dbm[i])) {
       EXPECT_TRUE(std::isnan(rssi[i]));
     } else {
@@ -190,6 +195,18 @@ TEST(CoverageGeoTiff, RoundTripsBandsAndMetadata) {
   EXPECT_TRUE(std::isnan(ds->GetRasterBand(1)->GetNoDataValue(&has)));
   EXPECT_TRUE(has);
   EXPECT_TRUE(std::isnan(ds->GetRasterBand(2)->GetNoDataValue(&has)));  // one nodata tag per GeoTIFF
+  // GDAL's statistics of the LOS band skip the cells outside the radius: its mean is the
+  // share of visible cells among those inside.
+  double lo = 0, hi = 0, mean = 0, sd = 0;
+  ASSERT_EQ(ds->GetRasterBand(2)->ComputeStatistics(FALSE, &lo, &hi, &mean, &sd, nullptr, nullptr), CE_None);
+  const auto inside = std::count_if(cov.los.begin(), cov.los.end(), [](std::uint8_t v) { return v != 255; });
+  const auto seen = std::count(cov.los.begin(), cov.los.end(), std::uint8_t{1});
+  ASSERT_LT(inside, 64);
+  EXPECT_LE(hi, 1.0);
+  EXPECT_DOUBLE_EQ(mean, static_cast<double>(seen) / static_cast<double>(inside));
+  const auto back = read_coverage_geotiff(path, fc.terrain.grid, "product");
+  ASSERT_TRUE(back);
+  for (std::size_t i = 0; i < 64; ++i) EXPECT_EQ(back->los[i], static_cast<float>(cov.los[i])) << i;
   EXPECT_EQ(std::string(ds->GetMetadataItem("los_values")).substr(0, 11), "1 visible, ");
   EXPECT_STREQ(ds->GetRasterBand(1)->GetDescription(), "rssi_dbm");
   EXPECT_STREQ(ds->GetRasterBand(1)->GetUnitType(), "dBm");
