@@ -225,7 +225,7 @@ void add_coverage_commands(CLI::App& root) {
   CLI::App* cmd = add_family(root, "coverage");
   cmd->footer(
       "RSSI = P_tx + G_tx + G_rx - FSPL - obstruction - land-cover loss (ITU-R P.525/P.526; or 3GPP TR 36.777 "
-      "RMa-AV). Writes OUT as a 2-band float32 GeoTIFF (rssi_dbm, los 1/0/255) and, with --png, a figure.");
+      "RMa-AV). Writes OUT as a 2-band float32 GeoTIFF (rssi_dbm, los 1/0; NaN, the nodata, outside the radius) and, with --png, a figure.");
   // --terrain and --out are required when no subcommand is given (checked in the
   // callback): `coverage batch` has its own.
   cmd->add_option("--terrain", st->terrain,

@@ -14,15 +14,6 @@ int main(int argc, char** argv) {
   CLI::App app{"skyrelay: terrain-aware UAV relaying - coverage rasters over real terrain,\n"
                "the CS-FUB feasibility bound, and offline RL datasets.\n"
                "Exit codes: 0 ok, 1 usage, 2 bad input or data, 3 run failure."};
-  {
-    // The families other programs run (commands.h), so that --help lists every command.
-    std::string others;
-    for (const cli::CommandFamily& f : cli::kCommandFamilies)
-      if (f.program != cli::kEngineProgram)
-        others += "  " + std::string(f.name) + std::string(f.name.size() < 26 ? 26 - f.name.size() : 1, ' ') +
-                  std::string(f.summary) + " (" + std::string(f.program) + ")\n";
-    if (!others.empty()) app.footer("\nCommands of the other programs (skyrelay runs them alike):\n" + others);
-  }
   const cli::GlobalFlags& flags =
       cli::start_program(app, argc, argv, "Worker threads for parallel work (0: one per core)");
   std::unique_ptr<tbb::global_control> thread_limit;
@@ -38,6 +29,18 @@ int main(int argc, char** argv) {
   cli::add_dataset_commands(app);
   cli::add_demo_commands(app);
   cli::add_bench_commands(app);
+
+  {
+    // The families other programs run (commands.h), so that --help lists every command.
+    // Set after the families are added: CLI11 copies a parent's footer into the subcommands
+    // made after it.
+    std::string others;
+    for (const cli::CommandFamily& f : cli::kCommandFamilies)
+      if (f.program != cli::kEngineProgram)
+        others += "  " + std::string(f.name) + std::string(f.name.size() < 26 ? 26 - f.name.size() : 1, ' ') +
+                  std::string(f.summary) + " (" + std::string(f.program) + ")\n";
+    if (!others.empty()) app.footer("\nCommands of the other programs (skyrelay runs them alike):\n" + others);
+  }
 
   return cli::run_program(app, argc, argv);
 }
