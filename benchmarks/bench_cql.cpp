@@ -5,6 +5,8 @@
 //                          (latent); lanes 2: training's set-up (rl::cql_lanes: two lanes,
 //                          BLAS at 1 thread), lanes 1: one lane on every BLAS thread
 //                          configure_compute set (the peer: what the BLAS's own threads give)
+//   BM_CqlStepProducts/<dim> the step's matrix products alone on training's two lanes: a
+//                          bound on BM_CqlStep's rate, GFLOP/s of the BLAS at these shapes
 //   BM_CqlGradient/<dim>/<autograd> the step's gradient alone: hand-derived (training's, on
 //                          training's lanes) and libtorch autograd of the loss, same network
 //                          and batch
@@ -19,12 +21,14 @@
 #include <cstdlib>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "encoders/encoder.h"
 #include "encoders/random.h"
 #include "rl/compute.h"
 #include "rl/cql.h"
 #include "rl/cql_impl.h"
+#include "rl/lanes.h"
 
 namespace {
 using namespace skyrelay;
@@ -83,6 +87,83 @@ void BM_CqlStep(benchmark::State& state) {
 BENCHMARK(BM_CqlStep)
     ->ArgsProduct({{5136, 64}, {2, 1}})
     ->ArgNames({"dim", "lanes"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
+
+// The step's matrix products alone: the shapes and the lane split of
+// discrete_cql_gradient (forward: the online network on s on one lane and on s' on the
+// other, the target on half of s' on each; backward: dz W beside dW = dz^T h at each layer,
+// the first layer's dW split by rows), each a one-thread BLAS call into buffers allocated
+// once, with nothing else of the step (float16 conversion, ReLU, softmax, Adam, Polyak).
+// Its rate bounds BM_CqlStep's on training's set-up; the step's time over this one's is
+// the share of the step that the products take.
+void BM_CqlStepProducts(benchmark::State& state) {
+  const auto dim = static_cast<std::int64_t>(state.range(0));
+  constexpr std::int64_t B = BenchBatches::B;
+  const rl::CqlConfig c;
+  const rl::BlasThreadsScope blas(1);
+  rl::Lanes lanes(true);
+  std::vector<std::int64_t> width{dim};
+  for (int k = 0; k < c.hidden_layers; ++k) width.push_back(c.hidden_units);
+  width.push_back(rl::kActionCount);
+  const std::size_t L = width.size() - 1;  // Linear layers
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> w, wt, bias, grad, h(L), h2(L), ht(L), dz(L + 1);
+  for (std::size_t k = 0; k < L; ++k) {
+    w.push_back(torch::randn({width[k + 1], width[k]}) * 0.01);
+    wt.push_back(torch::randn({width[k + 1], width[k]}) * 0.01);
+    bias.push_back(torch::zeros({width[k + 1]}));
+    grad.push_back(torch::empty({width[k + 1], width[k]}));
+    h[k] = torch::empty({B, width[k + 1]});
+    h2[k] = torch::empty({B, width[k + 1]});
+    ht[k] = torch::empty({B, width[k + 1]});
+    dz[k + 1] = torch::randn({B, width[k + 1]});
+  }
+  const torch::Tensor s = torch::randn({B, dim}), s2 = torch::randn({B, dim});
+  auto forward = [&](const std::vector<torch::Tensor>& ws, const torch::Tensor& x, std::vector<torch::Tensor>& out,
+                     std::int64_t from, std::int64_t rows) {
+    torch::Tensor in = x.narrow(0, from, rows);
+    for (std::size_t k = 0; k < L; ++k) {
+      torch::Tensor o = out[k].narrow(0, from, rows);
+      torch::addmm_out(o, bias[k], in, ws[k].t());
+      in = o;
+    }
+  };
+  const std::int64_t half = B / 2, top = width[1] / 2;
+  for (auto _ : state) {
+    rl::run_on(
+        &lanes, [&] {
+          forward(w, s, h, 0, B);
+          forward(wt, s2, ht, 0, half);
+        },
+        [&] {
+          forward(w, s2, h2, 0, B);
+          forward(wt, s2, ht, half, B - half);
+        });
+    for (std::size_t k = L; k-- > 1;)
+      rl::run_on(
+          &lanes, [&] { torch::mm_out(dz[k], dz[k + 1], w[k]); },
+          [&] { torch::mm_out(grad[k], dz[k + 1].t(), h[k - 1]); });
+    auto weight_rows = [&](std::int64_t from, std::int64_t rows) {
+      torch::Tensor g = grad[0].narrow(0, from, rows);
+      torch::mm_out(g, dz[1].narrow(1, from, rows).t(), s);
+    };
+    rl::run_on(&lanes, [&] { weight_rows(0, top); }, [&] { weight_rows(top, width[1] - top); });
+    benchmark::DoNotOptimize(grad[0].data_ptr<float>());
+  }
+  double madds = 0;  // multiply-adds of one step: 3 forward passes, then dz W and dz^T h
+  for (std::size_t k = 0; k < L; ++k)
+    madds += (3.0 + (k > 0 ? 2.0 : 1.0)) * static_cast<double>(B * width[k] * width[k + 1]);
+  state.SetItemsProcessed(state.iterations());
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * madds * static_cast<double>(state.iterations()) / 1e9,
+                                                 benchmark::Counter::kIsRate);
+  state.SetLabel("products only, 2 lanes, BLAS threads 1");
+}
+BENCHMARK(BM_CqlStepProducts)
+    ->Arg(5136)
+    ->Arg(64)
+    ->ArgName("dim")
     ->Unit(benchmark::kMillisecond)
     ->MinTime(5.0)
     ->UseRealTime();
