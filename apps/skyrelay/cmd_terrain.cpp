@@ -80,7 +80,7 @@ void add_prepare(CLI::App& terrain) {
   cmd->add_option("--extent", st->extent,
                   "Output extent E0,N0,E1,N1 in the target CRS, m; snapped outwards to multiples of --res")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  cmd->add_option("--epsg", st->options.epsg, "EPSG code of the target CRS");
+  cmd->add_option("--epsg", st->options.epsg, "EPSG code of the target CRS: projected, in metres (a geographic CRS is refused)");
   cmd->add_flag("--keep-negative-land", st->keep_negative_land,
                 "Keep fused heights below 0 m on land cells (default: raise them to 0 m; ocean is always 0 m)");
   cmd->add_option("--attribution", st->options.attributions,

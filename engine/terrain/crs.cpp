@@ -26,6 +26,25 @@ struct Wgs84Transform::Impl {
   }
 };
 
+void require_metric_projected_crs(const std::string& crs_definition, const std::string& what) {
+  ensure_gdal_ready();
+  OGRSpatialReference srs;
+  if (crs_definition.empty() || srs.SetFromUserInput(crs_definition.c_str()) != OGRERR_NONE)
+    throw InputError(what + ": cannot parse its CRS");
+  const char* name = srs.GetName();
+  const std::string named = name ? std::string(" (") + name + ")" : std::string();
+  if (!srs.IsProjected())
+    throw InputError(what + ": CRS" + named + " is " + (srs.IsGeographic() ? "geographic (degrees)" : "not projected") +
+                     "; a terrain stack needs a projected CRS in metres, such as EPSG:2157 (ITM) or a UTM zone");
+  const double metres_per_unit = srs.GetLinearUnits(nullptr);
+  if (std::abs(metres_per_unit - 1.0) > 1e-9) {
+    std::ostringstream os;
+    os << what << ": CRS" << named << " has axes of " << metres_per_unit
+       << " m; a terrain stack needs a projected CRS in metres";
+    throw InputError(os.str());
+  }
+}
+
 Wgs84Transform::Wgs84Transform(int epsg) : impl_(std::make_unique<Impl>()) {
   ensure_gdal_ready();
   if (impl_->target.importFromEPSG(epsg) != OGRERR_NONE)

@@ -39,6 +39,12 @@ class Wgs84Transform {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Throws InputError "<what>: ..." unless `crs_definition` (WKT, "EPSG:<code>", or anything
+/// OGRSpatialReference::SetFromUserInput takes) is a projected CRS whose axes are in metres:
+/// a terrain stack's cells, distances, radii and heights are all metres, so a geographic
+/// CRS (degrees) or a projection in feet would be read as metres without a word.
+void require_metric_projected_crs(const std::string& crs_definition, const std::string& what);
+
 /// Irish Transverse Mercator (EPSG:2157) easting/northing of a WGS 84 point.
 Point2 itm_from_wgs84(double lon_deg, double lat_deg);
 

@@ -19,6 +19,7 @@
 #include "core/provenance.h"
 #include "core/version.h"
 #include "terrain/class_table.h"
+#include "terrain/crs.h"
 #include "terrain/gdal_env.h"
 #include "terrain/gdal_raii.h"
 #include "terrain/render.h"
@@ -337,6 +338,7 @@ TerrainPlan plan_terrain(const PrepareOptions& o) {
   TerrainPlan plan;
   plan.options = o;
   plan.grid = terrain_grid(o);
+  require_metric_projected_crs("EPSG:" + std::to_string(o.epsg), "--epsg " + std::to_string(o.epsg));
   const bool need_data = o.dems.empty() || !o.landcover || !o.landmask;
   const fs::path data = need_data ? find_data_dir(o.data_dir) : fs::path();
   std::vector<fs::path> dems = o.dems;

@@ -9,6 +9,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "terrain/crs.h"
 #include "terrain/gdal_env.h"
 #include "terrain/gdal_raii.h"
 
@@ -142,6 +143,7 @@ TerrainStack load_terrain_stack(const fs::path& path) {
   srs->exportToWkt(&wkt);
   s.crs_wkt = wkt ? wkt : "";
   CPLFree(wkt);
+  require_metric_projected_crs(s.crs_wkt, name);
   s.epsg = 0;
   const char* auth = srs->GetAuthorityName(nullptr);
   const char* code = srs->GetAuthorityCode(nullptr);

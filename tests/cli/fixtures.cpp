@@ -13,15 +13,19 @@
 namespace skyrelay::test {
 
 void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m, float landclass,
-                      int bands) {
+                      int bands, int epsg) {
   ensure_gdal_ready();
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
   GDALDataset* ds = drv->Create(path.c_str(), cols, rows, bands, GDT_Float32, nullptr);
   if (!ds) throw std::runtime_error("cannot create " + path.string());
   double gt[6] = {560000.0, 400.0, 0.0, 700000.0, 0.0, -400.0};
+  if (epsg == 4326) {  // degrees: about the same place
+    const double deg[6] = {-8.2, 0.004, 0.0, 53.0, 0.0, -0.004};
+    std::copy(deg, deg + 6, gt);
+  }
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;
-  srs.importFromEPSG(2157);
+  srs.importFromEPSG(epsg);
   ds->SetSpatialRef(&srs);
   const float values[3] = {height_m, landclass, 0.0f};
   const char* names[3] = {"elevation_m", "landcover_class", "dem_source"};

@@ -7,7 +7,7 @@ namespace skyrelay::test {
 /// A terrain stack GeoTIFF (EPSG:2157, 400 m, cols x rows, north-west corner at ITM
 /// (560000, 700000)), flat at height_m, one land class; `bands` < 3 makes a bad one.
 void write_flat_stack(const std::filesystem::path& path, int cols, int rows, float height_m,
-                      float landclass = 1.0f, int bands = 3);
+                      float landclass = 1.0f, int bands = 3, int epsg = 2157);
 /// A single-band GeoTIFF with no geotransform and no CRS.
 void write_ungeoreferenced_tif(const std::filesystem::path& path);
 /// A file that starts like a TIFF and then holds garbage.

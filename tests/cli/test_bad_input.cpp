@@ -46,6 +46,7 @@ void build_inputs(const fs::path& dir) {
   write_flat_stack(dir / "water.tif", 40, 40, 0.0f, /*landclass=*/0.0f);
   write_flat_stack(dir / "nan.tif", 8, 8, std::nanf(""));
   write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
+  write_flat_stack(dir / "degrees.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/4326);
   write_ungeoreferenced_tif(dir / "nogeo.tif");
   write_corrupt_tif(dir / "corrupt.tif");
   write_truncated_copy(dir / "flat.tif", dir / "truncated.tif", 600);
@@ -135,6 +136,9 @@ const BadInput kCases[] = {
   {"TerrainInfoMissing", "terrain info {dir}/nope.tif", 2, "nope\\.tif", {}},
   {"TerrainInfoUngeoreferenced", "terrain info {dir}/nogeo.tif", 2, "nogeo\\.tif.*georef", {}},
   {"TerrainInfoCorrupt", "terrain info {dir}/corrupt.tif", 2, "corrupt\\.tif", {}},
+  {"TerrainGeographicCrs", "terrain prepare --dem {dir}/flat.tif --epsg 4326 --res 0.01 --extent -9,52,-8,53 --out {dir}/out.tif", 2, "--epsg 4326: CRS \\(WGS 84\\) is geographic \\(degrees\\); a terrain stack needs a projected CRS in metres", {"out.tif", "out.png", "out.json"}},
+  {"TerrainInfoGeographicStack", "terrain info {dir}/degrees.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic \\(degrees\\)", {}},
+  {"CoverageGeographicStack", "coverage --terrain {dir}/degrees.tif --tx-lonlat -8.19,52.99 --out {dir}/cov.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic", {"cov.tif"}},
   {"TerrainInfoTooFewBands", "terrain info {dir}/oneband.tif", 2, "oneband\\.tif.*band", {}},
   {"TerrainInfoNodataVoid", "terrain info {dir}/nan.tif", 2, "nan\\.tif.*(nan|nodata|void)", {}},
   // ---- coverage
