@@ -43,9 +43,23 @@ void fsync_path(const fs::path& p, int flags) {
 
 AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) {
   if (final_.empty()) throw InputError("output path is empty");
+  std::error_code ec;
+  // A device, a pipe or a socket (/dev/stdout, say) cannot be replaced by a rename; as root
+  // the rename would even replace the device node.
+  const fs::file_status st = fs::status(final_, ec);
+  if (fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st))
+    throw InputError(final_.string() + ": output path is not a regular file (a device or a pipe cannot be written "
+                                       "atomically)");
+  // A symbolic link is written through: the temporary file goes beside the link's target,
+  // and the rename replaces the target (renamed onto the link, it would replace the link).
+  for (int hops = 0; fs::is_symlink(fs::symlink_status(final_, ec)); ++hops) {
+    if (hops == 40) throw InputError(final_.string() + ": too many levels of symbolic links");
+    const fs::path target = fs::read_symlink(final_, ec);
+    if (ec) break;
+    final_ = target.is_absolute() ? target : final_.parent_path() / target;
+  }
   fs::path dir = final_.parent_path();
   if (dir.empty()) dir = ".";
-  std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
     // Name the first component that is missing or is not a directory.
     fs::path p = dir;

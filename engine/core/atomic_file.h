@@ -14,7 +14,9 @@ namespace skyrelay {
 /// The temporary name is "<final>.tmp-<pid>" in the same directory, so the rename never
 /// crosses file systems. The constructor checks that the directory exists and is
 /// writable, and throws InputError naming it otherwise. It also removes temporary files
-/// of the same target left by processes that no longer exist (killed runs).
+/// of the same target left by processes that no longer exist (killed runs). A symbolic
+/// link is written through (final_path() is then its target); a device, pipe or socket
+/// is refused with InputError.
 class AtomicOutput {
  public:
   explicit AtomicOutput(std::filesystem::path final_path);

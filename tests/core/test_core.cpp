@@ -79,5 +79,31 @@ TEST(AtomicOutput, MissingDirectoryIsInputError) {
   EXPECT_THROW(AtomicOutput("/nonexistent/skyrelay/out.tif"), InputError);
 }
 
+TEST(AtomicOutput, WritesThroughASymbolicLinkAndRefusesADevice) {
+  namespace fs = std::filesystem;
+  test::TempDir dir;
+  fs::create_directory(dir / "real");
+  // A relative link to a file that does not exist yet, and a link to that link.
+  fs::create_symlink("real/out.csv", dir / "link.csv");
+  fs::create_symlink("link.csv", dir / "link2.csv");
+  write_file_atomic(dir / "link2.csv", std::string("first"));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "link.csv")));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "link2.csv")));
+  EXPECT_EQ(test::read_file_bytes(dir / "real" / "out.csv"), "first");
+  write_file_atomic(dir / "link.csv", std::string("second"));  // replaces the target, keeps the link
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "link.csv")));
+  EXPECT_EQ(test::read_file_bytes(dir / "link.csv"), "second");
+  EXPECT_EQ(test::list_dir(dir / "real"), std::vector<std::string>{"out.csv"});
+  // A character device (and /dev/stdout, whatever it points at when not a file) is refused.
+  try {
+    AtomicOutput out("/dev/null");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/null: output path is not a regular file"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+}
+
 }  // namespace
 }  // namespace skyrelay
