@@ -127,9 +127,9 @@ void add_info(CLI::App& terrain) {
   cmd->callback([st] {
     const TerrainStack s = load_terrain_stack(st->file);
     const TerrainSummary sum = summarize_terrain(s);
-    const std::string text = st->json ? terrain_summary_json(s, sum) : format_terrain_summary(s, sum);
-    std::fputs(("file      " + st->file + "\n").c_str(), stdout);
-    std::fputs(text.c_str(), stdout);
+    // With --json, stdout is the JSON document alone, so that it pipes into a parser.
+    if (!st->json) std::fputs(("file      " + st->file + "\n").c_str(), stdout);
+    std::fputs((st->json ? terrain_summary_json(s, sum) : format_terrain_summary(s, sum)).c_str(), stdout);
   });
 }
 

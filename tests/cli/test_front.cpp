@@ -1,7 +1,10 @@
 // The `skyrelay` front end (apps/skyrelay/front.cpp): it answers --version itself,
 // dispatches every command family to the program that runs it, and passes arguments,
-// global flags and exit codes through unchanged; and the main job, `demo`, end to end.
+// global flags and exit codes through unchanged; `terrain info --json` output; and the main
+// job, `demo`, end to end.
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -69,6 +72,18 @@ TEST(Front, GlobalFlagsWorkAfterTheSubcommand) {
 // The main job, on the synthetic terrain (the README's command runs it on Ireland; both
 // share every step but the terrain's source): its outputs land, and a second run reuses
 // the CS-FUB cache and writes the same episode.
+TEST(TerrainInfo, JsonOnStdoutIsOneDocument) {
+  TempDir dir;
+  ASSERT_EQ(run_skyrelay("terrain synth --cols 12 --rows 10 --out '" + (dir / "s.tif").native() + "'").exit_code, 0);
+  const CommandResult r = run_command(std::string("'") + SKYRELAY_BINARY_PATH + "' -q terrain info --json '" +
+                                      (dir / "s.tif").native() + "' 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);  // throws on any text around it
+  EXPECT_TRUE(j.is_object());
+  EXPECT_NE(run_skyrelay("terrain info '" + (dir / "s.tif").native() + "'").output.find("file      "),
+            std::string::npos);
+}
+
 TEST(Demo, SyntheticRunWritesItsOutputsAndReusesTheCsfubCache) {
   TempDir dir;
   const std::string args = "--no-progress demo --synthetic --episodes 2 --out-dir " + (dir / "d").string();
