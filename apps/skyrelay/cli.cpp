@@ -129,6 +129,19 @@ void TerminalProgress::draw(bool final) {
   }
 }
 
+void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  std::vector<std::pair<std::string, std::filesystem::path>> seen;
+  for (const auto& [flag, path] : outputs) {
+    if (path.empty()) continue;
+    std::error_code ec;
+    std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+    if (ec) p = std::filesystem::absolute(path).lexically_normal();
+    for (const auto& [other_flag, other] : seen)
+      if (p == other) throw InputError(flag + " " + path + ": the same file as " + other_flag);
+    seen.emplace_back(flag, p);
+  }
+}
+
 void require_finite(double v, const std::string& what) {
   if (!std::isfinite(v)) {
     std::ostringstream os;

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/progress.h"
@@ -80,6 +81,10 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 /// Throws InputError unless v is finite: "<what>: expected a finite number, got nan".
 void require_finite(double v, const std::string& what);
+/// Throws InputError if two of the given outputs (flag, path; empty paths skipped) are
+/// one file, which the later write would silently replace: "--png a.tif: the same file
+/// as --out".
+void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs);
 /// Parses "A,B" into two finite doubles; throws InputError naming `what` otherwise.
 std::pair<double, double> parse_pair(const std::string& text, const std::string& what);
 

@@ -242,6 +242,7 @@ void add_coverage_commands(CLI::App& root) {
     if (cmd->got_subcommand("batch")) return;
     if (st->terrain.empty()) throw CLI::RequiredError("--terrain");
     if (st->out.empty()) throw CLI::RequiredError("--out");
+    require_distinct_outputs({{"--out", st->out}, {"--png", st->png}});
     run_coverage(*st);
   });
 }

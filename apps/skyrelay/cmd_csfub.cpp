@@ -115,11 +115,13 @@ void add_run(CLI::App& parent) {
       throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's T), got " +
                        std::to_string(o->steps));
     if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
+    require_distinct_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}});
+    const int steps = o->steps < 0 ? s.uav.steps : o->steps;
+    if (steps > s.uav.steps)
+      throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " + std::to_string(s.uav.steps));
+    if (!o->png.empty()) validate_csfub_figure_options(o->figure, steps);  // before the episode runs
     const auto world = open_relay_world(s, progress());
     const UserTrajectories users = generate_user_trajectories(s, world->terrain(), o->seed);
-    const int steps = o->steps < 0 ? s.uav.steps : o->steps;
-    if (steps > users.steps) throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " +
-                                              std::to_string(users.steps));
     const auto t0 = std::chrono::steady_clock::now();
     CsfubEpisode ep;
     std::vector<std::uint8_t> backhaul;

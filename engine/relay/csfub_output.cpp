@@ -152,16 +152,21 @@ int default_figure_step(const CsfubEpisode& ep) {
   return best < 0 ? mid : best;
 }
 
+void validate_csfub_figure_options(const CsfubFigureOptions& options, int steps) {
+  if (steps <= 0) throw InputError("CS-FUB figure: the episode has no steps");
+  if (options.step >= steps)
+    throw InputError("CS-FUB figure: step " + std::to_string(options.step) + " is beyond the episode's " +
+                     std::to_string(steps) + " steps (0.." + std::to_string(steps - 1) + ", or -1)");
+  if (options.px_per_cell < 2 || options.px_per_cell > 64)
+    throw InputError("CS-FUB figure: " + std::to_string(options.px_per_cell) +
+                     " pixels per region cell: expected 2..64");
+}
+
 void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const UserTrajectories& users,
                      std::span<const std::uint8_t> grid_backhaul, const CsfubFigureOptions& options,
                      const std::filesystem::path& path) {
-  if (ep.steps.empty()) throw InputError("CS-FUB figure: the episode has no steps");
+  validate_csfub_figure_options(options, static_cast<int>(ep.steps.size()));
   const int t = options.step < 0 ? default_figure_step(ep) : options.step;
-  if (t >= static_cast<int>(ep.steps.size()))
-    throw InputError("CS-FUB figure: step " + std::to_string(t) + " is beyond the episode's " +
-                     std::to_string(ep.steps.size()) + " steps");
-  if (options.px_per_cell < 2 || options.px_per_cell > 64)
-    throw InputError("CS-FUB figure: px_per_cell must be 2..64");
   const Scenario& s = world.scenario();
   const TerrainStack& terrain = world.terrain();
   const GridSpec& rg = world.region();

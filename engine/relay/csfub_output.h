@@ -34,6 +34,11 @@ struct CsfubFigureOptions {
   bool draw_candidates = true;
 };
 
+/// Throws InputError unless `options` can draw an episode of `steps` steps: a step below
+/// it (or negative, for the default) and 2..64 pixels per cell. write_csfub_png checks it;
+/// commands call it before the episode runs.
+void validate_csfub_figure_options(const CsfubFigureOptions& options, int steps);
+
 /// Step that CsfubFigureOptions::step < 0 selects: of the partially feasible steps, the
 /// one nearest step size/2 (the earlier on a tie); with none, step size/2.
 int default_figure_step(const CsfubEpisode& ep);
