@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli.h"
+#include "core/atomic_file.h"
 #include "terrain/prepare.h"
 #include "terrain/render.h"
 #include "terrain/summary.h"
@@ -162,6 +163,7 @@ void add_synth(CLI::App& terrain) {
     SyntheticTerrainOptions o = st->options;
     const auto [e, n] = parse_pair(st->origin, "--origin");
     o.west_m = e, o.north_m = n;
+    { AtomicOutput probe(st->out); }  // before the PNG, so that an unusable --out leaves nothing
     const TerrainStack s = make_synthetic_terrain(o);
     if (st->png) write_terrain_png(s, terrain_sidecar(st->out, ".png"));
     write_terrain_stack(s, st->out);

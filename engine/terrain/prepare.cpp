@@ -14,6 +14,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/provenance.h"
@@ -603,6 +604,10 @@ std::string sidecar_problem(const fs::path& tif_path, const std::string& key) {
 
 PrepareResult prepare_terrain_cached(const PrepareOptions& options, const fs::path& tif_path, Progress* progress) {
   const TerrainPlan plan = plan_terrain(options);
+  // Every output path is checked before any work (a folder in its place, a missing or
+  // read-only directory), so no such error can come after the PNG and JSON have landed.
+  for (const fs::path& p : {tif_path, terrain_sidecar(tif_path, ".png"), terrain_sidecar(tif_path, ".json")})
+    AtomicOutput probe(p);
   PrepareResult r;
   r.cache_key = plan.cache_key;
   std::error_code ec;

@@ -51,6 +51,7 @@ void build_inputs(const fs::path& dir) {
   write_corrupt_tif(dir / "corrupt.tif");
   write_truncated_copy(dir / "flat.tif", dir / "truncated.tif", 600);
   std::ofstream(dir / "not_a_dir") << "file";
+  fs::create_directory(dir / "a_folder");
   // Scenarios on flat.tif (region 8 km square inside it).
   const std::string base = "name = \"flat\"\n[region]\ncentre_e_m = 568000.0\ncentre_n_m = 692000.0\n"
                            "width_m = 8000.0\nheight_m = 8000.0\n[bs]\ne_m = 567000.0\nn_m = 691000.0\n";
@@ -131,6 +132,7 @@ const BadInput kCases[] = {
   {"TerrainExtentMalformed", "terrain prepare --dem {dir}/flat.tif --extent 1,2,3 --out {dir}/out.tif", 2, "--extent", {"out.tif"}},
   {"TerrainExtentOutsideData", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --extent 400000,900000,404000,904000 --out {dir}/out.tif", 2, "outside|no dem|covers no", {"out.tif"}},
   {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
+  {"TerrainPrepareOutputIsAFolder", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/a_folder", 2, "a_folder: output path is a directory", {"a_folder.png", "a_folder.json"}},
   {"TerrainOutputDirMissing", "terrain synth --out {dir}/no/such/dir/out.tif", 2, "does not exist", {}},
   {"TerrainOutputUnderAFile", "terrain synth --out {dir}/not_a_dir/out.tif", 2, "not_a_dir' is not a directory", {}},
   {"TerrainInfoMissing", "terrain info {dir}/nope.tif", 2, "nope\\.tif", {}},
