@@ -1,6 +1,7 @@
 // `skyrelay train`: representation + discrete CQL on an offline dataset (docs/learning.md).
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <memory>
 
 #include "cli.h"
@@ -28,13 +29,16 @@ void run_train(TrainCommandOptions& o, CLI::App& cmd) {
                              "--alpha", "--lr", "--batch", "--hidden-units", "--td-loss"})
       if (cmd.count(name)) throw InputError(std::string(name) + ": --resume continues the run's own config (only --data and --steps may be given)");
     c = rl::load_run_config(o.resume);
-    if (cmd.count("--data")) c.data = o.config.data;
+    if (cmd.count("--data")) c.data = std::filesystem::absolute(o.config.data).lexically_normal().string();
     if (cmd.count("--steps")) c.steps = o.config.steps;
     run.run_dir = o.resume;
     run.resume = true;
   } else {
     if (o.out.empty()) throw InputError("--out: a run folder is required (or --resume RUN)");
     if (c.data.empty()) throw InputError("--data: a dataset file is required");
+    // config.toml keeps the dataset's absolute path, so that --resume and evaluate work
+    // from any working directory.
+    c.data = std::filesystem::absolute(c.data).lexically_normal().string();
     run.run_dir = o.out;
     run.encoder = o.encoder;
   }

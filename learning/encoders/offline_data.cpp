@@ -3,6 +3,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "dataset/float16.h"
@@ -63,9 +64,13 @@ OfflineData read_offline_data(const std::filesystem::path& path, Progress* progr
   column("terminals", boolean.get(), {}).read_rows(0, n, boolean.get(), d.terminals.data());
   column("timeouts", boolean.get(), {}).read_rows(0, n, boolean.get(), d.timeouts.data());
   column("infos/episode", H5T_STD_I32LE, {}).read_rows(0, n, H5T_NATIVE_INT32, d.episode.data());
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i) {
     if (d.actions[i] >= 27) throw InputError(path.string() + ": actions[" + std::to_string(i) + "] = " +
                                              std::to_string(d.actions[i]) + ", expected 0..26");
+    if (!std::isfinite(d.rewards[i]))
+      throw InputError(path.string() + ": rewards[" + std::to_string(i) + "] = " + std::to_string(d.rewards[i]) +
+                       ", expected a finite number");
+  }
   d.observations.rows = n;
   d.observations.cols = dim;
   d.observations.bits.resize(n * dim);
@@ -74,7 +79,17 @@ OfflineData read_offline_data(const std::filesystem::path& path, Progress* progr
   progress_begin(progress, "reading observations", n);
   for (std::size_t first = 0; first < n; first += chunk) {
     const std::size_t k = std::min(chunk, n - first);
+    const std::uint16_t* bits = d.observations.bits.data() + first * dim;
     obs.read_rows(first, k, f16.get(), d.observations.bits.data() + first * dim);
+    // float16 NaN and inf have every exponent bit set; NaN would reach the loss as NaN.
+    bool any = false;
+    for (std::size_t j = 0; j < k * dim; ++j) any |= (bits[j] & 0x7C00u) == 0x7C00u;
+    if (any)
+      for (std::size_t j = 0; j < k * dim; ++j)
+        if ((bits[j] & 0x7C00u) == 0x7C00u)
+          throw InputError(path.string() + ": observations row " + std::to_string(first + j / dim) + ", feature " +
+                           std::to_string(j % dim) + " is " + ((bits[j] & 0x03FFu) ? "NaN" : "infinite") +
+                           ", expected a finite number");
     progress_advance(progress, k);
   }
   progress_end(progress);

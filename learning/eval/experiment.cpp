@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -47,6 +48,8 @@ std::vector<int> latent_list(const ExperimentProfile& p) {
     const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
     if (r.ec != std::errc() || r.ptr != s.data() + s.size() || v < 1)
       throw InputError("profile latent_dims: '" + s + "' is not a positive integer");
+    if (std::find(out.begin(), out.end(), v) != out.end())
+      throw InputError("profile latent_dims: " + s + " is given twice (each size is one job per seed)");
     out.push_back(v);
   }
   return out;
@@ -118,9 +121,13 @@ void validate_profile(const ExperimentProfile& p) {
   if (p.eval_steps < 1 || p.eval_steps > kMaxEpisodeSteps) throw InputError("profile eval_steps: expected 1..1e6");
   const auto reprs = split_list(p.representations);
   if (reprs.empty()) throw InputError("profile representations: none given");
-  for (const std::string& r : reprs)
+  for (std::size_t i = 0; i < reprs.size(); ++i) {
+    const std::string& r = reprs[i];
     if (r != "raw" && r != "pca" && r != "ae" && r != "vae")
       throw InputError("profile representations: '" + r + "' (expected raw, pca, ae, vae)");
+    if (std::find(reprs.begin(), reprs.begin() + static_cast<std::ptrdiff_t>(i), r) != reprs.begin() + static_cast<std::ptrdiff_t>(i))
+      throw InputError("profile representations: '" + r + "' is given twice (each is one job per seed)");
+  }
   latent_list(p);
 }
 

@@ -148,6 +148,11 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     if (encoders::encoder_kind_name(encoder->kind()) != c.encoder.repr)
       throw InputError(encoder_name + ": a " + std::string(encoders::encoder_kind_name(encoder->kind())) +
                        " encoder, the run uses --repr " + c.encoder.repr);
+    // config.toml records the run's latent size: it must be the reused encoder's.
+    if (c.encoder.repr != "raw" && encoder->latent_dim() != static_cast<std::size_t>(c.encoder.latent_dim))
+      throw InputError(encoder_name + ": encoder has latent dimension " + std::to_string(encoder->latent_dim()) +
+                       ", the run's --latent is " + std::to_string(c.encoder.latent_dim) + "; give --latent " +
+                       std::to_string(encoder->latent_dim()));
   }
   // The run's own encoder file, hashed once (empty until one is saved below).
   std::string encoder_key = fs::exists(encoder_path) ? sha256_file_hex(encoder_path) : std::string();

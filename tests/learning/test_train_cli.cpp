@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <regex>
 #include <sstream>
 
@@ -183,6 +184,25 @@ TEST(TrainCli, BadInputFailsCleanly) {
     obs.write_rows(bad_row, 1, row.data());
     f.close();
   }
+  {
+    // NaN in a copy's rewards, and in another copy's observations (row 2, feature 9).
+    const std::size_t dim = encoders::read_offline_data(data).info.observation_dim;
+    fs::copy_file(data, dir / "nan_reward.h5");
+    auto f = dataset::h5::File::open(dir / "nan_reward.h5", true);
+    auto rewards = dataset::h5::Column::open(f, dataset::h5::ColumnSpec{"rewards", H5T_IEEE_F32LE, {}, 1, 0});
+    const float nan = std::nanf("");
+    rewards.write_rows(4, 1, &nan);
+    f.close();
+    fs::copy_file(data, dir / "nan_obs.h5");
+    auto g = dataset::h5::File::open(dir / "nan_obs.h5", true);
+    const dataset::h5::Id f16 = dataset::h5::float16_type();
+    auto obs = dataset::h5::Column::open(g, dataset::h5::ColumnSpec{"observations", f16.get(), {dim}, 1, 0});
+    std::vector<std::uint16_t> row(dim);
+    obs.read_rows(2, 1, f16.get(), row.data());
+    row[9] = 0x7E00;  // a float16 quiet NaN
+    obs.write_rows(2, 1, row.data());
+    g.close();
+  }
   const std::string common = "train --data " + data + " --steps 5 ";
   const Case cases[] = {
       {"TrainObservationDimMismatch",
@@ -202,6 +222,14 @@ TEST(TrainCli, BadInputFailsCleanly) {
            " --steps 5 --out " + (dir / "x").string(),
        "wide\\.h5: row " + std::to_string(bad_row) + ", feature " + std::to_string(bad_feature) +
            " standardises to .*, beyond float16's range; fit the raw encoder on every row"},
+      {"TrainDatasetNaN", "train --data " + (dir / "nan_reward.h5").string() + " --repr pca --steps 5 --out " +
+           (dir / "x").string(), "nan_reward\\.h5: rewards\\[4\\] = nan, expected a finite number"},
+      {"TrainDatasetNaNObservation", "train --data " + (dir / "nan_obs.h5").string() + " --repr pca --steps 5 --out " +
+           (dir / "x").string(), "nan_obs\\.h5: observations row 2, feature 9 is NaN, expected a finite number"},
+      {"TrainEncoderLatentMismatch",
+       common + "--repr pca --latent 8 --encoder " + (dir / "good" / "encoder.ckpt").string() + " --out " +
+           (dir / "x").string(),
+       "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
