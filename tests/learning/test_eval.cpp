@@ -210,6 +210,22 @@ TEST(Evaluator, NoPolicyScoresAboveTheBound) {
 }
 
 
+TEST(ExperimentProfile, ARepeatedLatentSizeOrRepresentationIsRefused) {
+  // Each would run every seed twice and count it twice in summary.csv.
+  eval::ExperimentProfile p = eval::profile_named("quick");
+  EXPECT_NO_THROW(eval::validate_profile(p));
+  p.latent_dims = "32, 64,32";
+  try {
+    eval::validate_profile(p);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "profile latent_dims: 32 is given twice (each size is one job per seed)");
+  }
+  p = eval::profile_named("quick");
+  p.representations = "pca,vae,pca";
+  EXPECT_THROW(eval::validate_profile(p), InputError);
+}
+
 TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   small_dataset();  // writes synth.toml and synth.tif
   TempDir dir;
