@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "dataset/dataset.h"
 #include "eval/evaluate.h"
+#include "relay/scenario.h"
 #include "eval/experiment.h"
 #include "learn_commands.h"
 #include "rl/learned_policy.h"
@@ -37,6 +38,9 @@ struct EvaluateOptions {
 void run_evaluate(const EvaluateOptions& o) {
   if (o.run.empty() == o.baseline.empty()) throw InputError("evaluate: give exactly one of --run RUN and --baseline NAME");
   if (o.out.empty()) throw InputError("--out: an output JSON file is required");
+  if (o.steps < -1 || o.steps == 0 || o.steps > kMaxEpisodeSteps)
+    throw InputError("--steps " + std::to_string(o.steps) + ": expected 1.." + std::to_string(kMaxEpisodeSteps) +
+                     " (or -1 for the scenario's T)");
   std::string data = o.data;
   std::uint64_t seed = o.seed;
   if (!o.run.empty()) {
@@ -83,6 +87,7 @@ void add_evaluate(CLI::App& root) {
   cmd->add_option("--episodes", o->episodes, "Held-out episodes E")->capture_default_str();
   cmd->add_option("--steps", o->steps, "Steps per episode (-1: the dataset scenario's uav.steps)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the held-out episodes (0: the run's training seed; 1 for baselines)")
+      ->check(non_negative_integer())
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output JSON (written atomically)");
   cmd->callback([o] { run_evaluate(*o); });
@@ -107,6 +112,7 @@ void run_experiment_command(ExperimentCommandOptions& o) {
     return;
   }
   if (o.out.empty()) throw InputError("--out: an experiment folder is required (or --collect DIR)");
+  if (o.seeds < 0) throw InputError("--seeds " + std::to_string(o.seeds) + ": expected a number of seeds >= 1 (0: the profile's)");
   eval::ExperimentProfile p = eval::profile_named(o.profile);
   if (o.seeds > 0) p.seeds = o.seeds;
   const auto slash = o.shard.find('/');

@@ -80,7 +80,7 @@ void add_train_commands(CLI::App& root) {
   cmd->add_option("--hidden-units", c.encoder.hidden_units, "AE / VAE: hidden widths of the encoder MLP");
   cmd->add_option("--fit-rows", c.encoder.fit_rows, "Rows the encoder is fitted on (seeded sample; 0: all)");
   cmd->add_option("--steps", c.steps, "CQL gradient steps");
-  cmd->add_option("--seed", c.seed, "Seed of the run");
+  cmd->add_option("--seed", c.seed, "Seed of the run")->check(non_negative_integer());
   cmd->add_option("--alpha", c.cql.alpha, "CQL: weight of the conservative term");
   cmd->add_option("--lr", c.cql.learning_rate, "CQL: Adam learning rate");
   cmd->add_option("--batch", c.cql.batch_size, "CQL: minibatch size");
@@ -88,7 +88,8 @@ void add_train_commands(CLI::App& root) {
   cmd->add_option("--log-interval", c.log_interval_steps, "Steps between rows of train.csv");
   cmd->add_option("--checkpoint-interval", c.checkpoint_interval_steps, "Steps between checkpoints");
   cmd->add_option("--stop-after-steps", o->run.stop_after_steps,
-                  "Stop after this step with a checkpoint (0: run to the end); --resume continues");
+                  "Stop after this step with a checkpoint (0: run to the end); --resume continues")
+      ->check(non_negative_integer());
   cmd->callback([o, cmd] { run_train(*o, *cmd); });
 }
 

@@ -35,7 +35,7 @@ const GlobalFlags& start_program(CLI::App& app, int argc, char** argv, const std
   app.add_flag("-v,--verbose", g.verbose, "Log debug messages");
   app.add_flag("-q,--quiet", g.quiet, "Log warnings and errors only; no progress bar");
   app.add_flag("--no-progress", g.no_progress, "Do not draw progress bars");
-  app.add_option("--threads", g.threads, threads_help)->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", g.threads, threads_help)->check(non_negative_integer());
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--threads" && i + 1 < argc) g.threads = std::atoi(argv[i + 1]);
@@ -140,6 +140,16 @@ void require_distinct_outputs(const std::vector<std::pair<std::string, std::stri
       if (p == other) throw InputError(flag + " " + path + ": the same file as " + other_flag);
     seen.emplace_back(flag, p);
   }
+}
+
+const CLI::Validator& non_negative_integer() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+        return digits ? std::string() : "expected a whole number >= 0, got '" + text + "'";
+      },
+      "");
+  return check;
 }
 
 void require_finite(double v, const std::string& what) {

@@ -79,6 +79,10 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// CLI11 check of a whole number >= 0 ("--seed: expected a whole number >= 0, got '-1'"),
+/// in place of CLI::NonNegativeNumber, whose message prints the whole double range.
+const CLI::Validator& non_negative_integer();
+
 /// Throws InputError unless v is finite: "<what>: expected a finite number, got nan".
 void require_finite(double v, const std::string& what);
 /// Throws InputError if two of the given outputs (flag, path; empty paths skipped) are

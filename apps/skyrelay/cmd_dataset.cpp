@@ -47,7 +47,7 @@ void add_dataset(CLI::App& root) {
   cmd->require_subcommand(0, 1);
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
   cmd->add_option("--transitions", o->config.transitions, "Transitions N (rows)");
-  cmd->add_option("--seed", o->config.seed, "Seed; episode k draws everything from (seed, k)");
+  cmd->add_option("--seed", o->config.seed, "Seed; episode k draws everything from (seed, k)")->check(non_negative_integer());
   cmd->add_option("--episode-steps", o->config.episode_steps, "Steps per episode (-1: the scenario's uav.steps)");
   cmd->add_option("--policies", o->policies, "Behaviour mix per episode, 'name=weight,...' summing to 1 "
                                              "(random, centroid, coverage, oracle)");

@@ -149,7 +149,7 @@ void add_synth(CLI::App& terrain) {
   }
   CLI::App* cmd = terrain.add_subcommand(
       "synth", "Write a seeded synthetic terrain stack (fractal hills, a lake, a forest, a town); same seed, same bytes");
-  cmd->add_option("--seed", st->options.seed, "Random seed");
+  cmd->add_option("--seed", st->options.seed, "Random seed")->check(non_negative_integer());
   cmd->add_option("--cols", st->options.cols, "Grid width, cells (>= 2)");
   cmd->add_option("--rows", st->options.rows, "Grid height, cells (>= 2)");
   cmd->add_option("--cell", st->options.cell_m, "Cell size, m");

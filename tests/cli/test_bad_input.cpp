@@ -120,6 +120,7 @@ TEST_P(BadInputTest, FailsCleanly) {
 // clang-format off
 const BadInput kCases[] = {
   // ---- usage (exit 1)
+  {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number >= 0, got '-1'", {"users.csv"}},
   {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "no-such-flag", {}},
   {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out", {}},
   // ---- terrain prepare / info

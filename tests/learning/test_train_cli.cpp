@@ -230,6 +230,10 @@ TEST(TrainCli, BadInputFailsCleanly) {
        common + "--repr pca --latent 8 --encoder " + (dir / "good" / "encoder.ckpt").string() + " --out " +
            (dir / "x").string(),
        "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
+      {"EvaluateStepsOutOfRange", "evaluate --baseline random --data " + data + " --steps -7 --out " + (dir / "x").string(),
+       "--steps -7: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\)"},
+      {"ExperimentSeedsNegative", "experiment --seeds -2 --out " + (dir / "x").string(),
+       "--seeds -2: expected a number of seeds >= 1 \\(0: the profile's\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
