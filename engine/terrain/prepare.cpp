@@ -556,7 +556,9 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   for (const auto& a : o.attributions) attributions.push_back(a);
   for (std::size_t k = 0; k < attributions.size(); ++k)
     md["SKYRELAY_ATTRIBUTION_" + std::to_string(k)] = attributions[k];
+  md["SKYRELAY_LAND_FLOORED_AT_0_M"] = o.floor_land_at_sea_level ? "yes" : "no (--keep-negative-land)";
   spdlog::debug("terrain: {} ocean cells, {} cells without DEM", ocean, no_dem);
+  validate_elevation_range(s, "terrain prepare: the fused DEM");
   return s;
 }
 

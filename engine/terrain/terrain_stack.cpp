@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 #include <system_error>
 
 #include "core/atomic_file.h"
@@ -111,6 +112,19 @@ void write_terrain_stack(const TerrainStack& stack, const fs::path& path) {
   out.commit();
 }
 
+void validate_elevation_range(const TerrainStack& s, const std::string& name) {
+  for (std::size_t i = 0; i < s.elevation_m.size(); ++i) {
+    const double z = s.elevation_m[i];
+    if (z < kMinElevationM || z > kMaxElevationM) {
+      std::ostringstream os;
+      os << name << ": elevation " << z << " m at col " << i % s.grid.cols << ", row " << i / s.grid.cols
+         << " is outside " << kMinElevationM << ".." << kMaxElevationM
+         << " m (a DEM in another unit, or a nodata value without its tag?)";
+      throw InputError(os.str());
+    }
+  }
+}
+
 TerrainStack load_terrain_stack(const fs::path& path) {
   const std::string name = path.string();
   gdal::DatasetPtr ds = gdal::open_raster(path, /*require_georef=*/true);
@@ -163,6 +177,7 @@ TerrainStack load_terrain_stack(const fs::path& path) {
     throw InputError(name + ": elevation band has " + std::to_string(bad) + " nodata/NaN cells (first at col " +
                      std::to_string(first_bad % s.grid.cols) + ", row " + std::to_string(first_bad / s.grid.cols) +
                      ")");
+  validate_elevation_range(s, name);
   const auto read_codes = [&](int band, int max_code, const char* what) {
     const std::vector<float> v = gdal::read_band_f32(*ds, band, name);
     std::vector<std::uint8_t> out(v.size());

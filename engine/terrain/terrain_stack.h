@@ -44,6 +44,14 @@ struct TerrainStack {
 
 /// Largest stack load_terrain_stack() accepts, in cells (about 5 GB of arrays).
 inline constexpr std::size_t kMaxStackCells = 400'000'000;
+/// Accepted range of a stack's elevations, m: the deepest ocean trench to above the
+/// highest summit. A value outside is a DEM in another unit or an untagged nodata value
+/// (-1e30, -32768 m), which would stand as a wall or a pit in every ray.
+inline constexpr double kMinElevationM = -12'000.0, kMaxElevationM = 9'000.0;
+
+/// Throws InputError "<name>: elevation ... is outside ..." unless every elevation lies in
+/// kMinElevationM..kMaxElevationM (load_terrain_stack and terrain prepare check it).
+void validate_elevation_range(const TerrainStack& stack, const std::string& name);
 
 /// Reads a terrain stack GeoTIFF written by write_terrain_stack(). Throws InputError
 /// (naming the file) if it is missing, not a GeoTIFF, not georeferenced, has fewer than

@@ -47,6 +47,7 @@ void build_inputs(const fs::path& dir) {
   write_flat_stack(dir / "nan.tif", 8, 8, std::nanf(""));
   write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
   write_flat_stack(dir / "degrees.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/4326);
+  write_flat_stack(dir / "deep.tif", 8, 8, -1e30f);  // an untagged nodata value
   write_ungeoreferenced_tif(dir / "nogeo.tif");
   write_corrupt_tif(dir / "corrupt.tif");
   write_truncated_copy(dir / "flat.tif", dir / "truncated.tif", 600);
@@ -142,6 +143,7 @@ const BadInput kCases[] = {
   {"TerrainGeographicCrs", "terrain prepare --dem {dir}/flat.tif --epsg 4326 --res 0.01 --extent -9,52,-8,53 --out {dir}/out.tif", 2, "--epsg 4326: CRS \\(WGS 84\\) is geographic \\(degrees\\); a terrain stack needs a projected CRS in metres", {"out.tif", "out.png", "out.json"}},
   {"TerrainInfoGeographicStack", "terrain info {dir}/degrees.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic \\(degrees\\)", {}},
   {"CoverageGeographicStack", "coverage --terrain {dir}/degrees.tif --tx-lonlat -8.19,52.99 --out {dir}/cov.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic", {"cov.tif"}},
+  {"TerrainInfoElevationOutOfRange", "terrain info {dir}/deep.tif", 2, "deep\\.tif: elevation -1e\\+30 m at col 0, row 0 is outside -12000\\.\\.9000 m", {}},
   {"TerrainInfoTooFewBands", "terrain info {dir}/oneband.tif", 2, "oneband\\.tif.*band", {}},
   {"TerrainInfoNodataVoid", "terrain info {dir}/nan.tif", 2, "nan\\.tif.*(nan|nodata|void)", {}},
   // ---- coverage
