@@ -54,6 +54,9 @@ void run_evaluate(const EvaluateOptions& o) {
   if (!o.run.empty()) {
     policy.emplace(o.run);
     policy->check_dataset(dataset::read_dataset_info(data));  // --data may name another dataset than the run's
+    if (policy->trained_steps() < policy->planned_steps())
+      spdlog::warn("evaluate: {} stopped at CQL step {} of {} ('skyrelay train --resume {}' continues it)", o.run,
+                   policy->trained_steps(), policy->planned_steps(), o.run);
   }
   const auto ew = eval::open_eval_world(data, {}, progress());
   const auto seeds = eval::held_out_user_seeds(ew->setup, o.episodes, seed);
@@ -68,7 +71,11 @@ void run_evaluate(const EvaluateOptions& o) {
     episodes = eval::evaluate_baseline(*ew, o.baseline, seeds, seed, o.steps, progress());
   }
   const double s = seconds_since(t0);
-  const nlohmann::json run = {{"run", o.run}, {"baseline", o.baseline}, {"data", data}, {"eval_seed", seed}, {"eval_s", s}};
+  nlohmann::json run = {{"run", o.run}, {"baseline", o.baseline}, {"data", data}, {"eval_seed", seed}, {"eval_s", s}};
+  if (policy) {
+    run["trained_steps"] = policy->trained_steps();
+    run["planned_steps"] = policy->planned_steps();
+  }
   write_file_atomic(o.out, eval::evaluation_json(name, episodes, run.dump()) + "\n");
   for (const auto& [k, v] : eval::run_metrics(episodes)) spdlog::info("evaluate: {} = {:.4g}", k, v);
   spdlog::info("evaluate: {} episodes of {} steps in {:.1f} s -> {}", episodes.size(),

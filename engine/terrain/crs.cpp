@@ -72,7 +72,8 @@ Wgs84Transform& Wgs84Transform::operator=(Wgs84Transform&&) noexcept = default;
 Point2 Wgs84Transform::forward(double lon_deg, double lat_deg) const {
   if (!std::isfinite(lon_deg) || !std::isfinite(lat_deg) || std::abs(lat_deg) > 90.0) {
     std::ostringstream os;
-    os << "WGS 84 point (" << lon_deg << ", " << lat_deg << "): expected finite lon and lat in [-90, 90]";
+    os << "WGS 84 point (" << lon_deg << ", " << lat_deg
+       << "): expected a finite lon and a finite lat in [-90, 90] degrees";
     throw InputError(os.str());
   }
   double x = lon_deg, y = lat_deg;

@@ -21,6 +21,8 @@ LearnedPolicy::LearnedPolicy(const std::filesystem::path& run_dir) {
   config::parse_toml(tc, c.meta("config_toml"), cql_path.string() + " (config_toml)");
   cql_ = std::make_unique<DiscreteCql>(tc.cql, encoder_->latent_dim(), 0);
   cql_->load_state(c);
+  trained_steps_ = std::stoll(c.meta("steps"));
+  planned_steps_ = tc.steps;
   latent_.resize(encoder_->latent_dim());
   halves_.resize(encoder_->latent_dim());
   name_ = std::string("cql-") + encoders::encoder_kind_name(encoder_->kind());

@@ -27,6 +27,10 @@ class LearnedPolicy final : public dataset::Policy {
   std::array<float, kActionCount> q_values(std::span<const float> observation);
 
   [[nodiscard]] const encoders::Encoder& encoder() const { return *encoder_; }
+  /// CQL steps the checkpoint holds, and the steps its run was configured for (fewer
+  /// trained than planned: a run stopped or killed before its end).
+  [[nodiscard]] long long trained_steps() const { return trained_steps_; }
+  [[nodiscard]] long long planned_steps() const { return planned_steps_; }
   /// InputError unless the dataset `info` describes has the observation dimension and
   /// layout the encoder was fitted on (the check training makes), e.g. before evaluating.
   void check_dataset(const dataset::DatasetInfo& info) const;
@@ -39,6 +43,7 @@ class LearnedPolicy final : public dataset::Policy {
   std::unique_ptr<encoders::Encoder> encoder_;
   std::unique_ptr<DiscreteCql> cql_;
   std::vector<float> latent_;
+  long long trained_steps_ = 0, planned_steps_ = 0;
   std::vector<std::uint16_t> halves_;  ///< raw runs: latent_ rounded to float16 as in training
 };
 

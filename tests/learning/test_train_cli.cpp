@@ -33,6 +33,15 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   const CommandResult part = run_skyrelay(train_args(dir / "part", "--stop-after-steps 130"));
   ASSERT_EQ(part.exit_code, 0) << part.output;
   EXPECT_NE(part.output.find("stopped at step 130 of 300"), std::string::npos) << part.output;
+  {
+    // Evaluating the unfinished run says so, and eval.json records how far it trained.
+    const CommandResult ev = run_skyrelay("--no-progress --threads 1 evaluate --run " + (dir / "part").string() +
+                                          " --episodes 1 --steps 3 --out " + (dir / "part_eval.json").string());
+    ASSERT_EQ(ev.exit_code, 0) << ev.output;
+    EXPECT_NE(ev.output.find("stopped at CQL step 130 of 300"), std::string::npos) << ev.output;
+    EXPECT_TRUE(std::regex_search(read_file_bytes(dir / "part_eval.json"), std::regex("\"trained_steps\": *130\\b")));
+  }
+  EXPECT_EQ(rl::LearnedPolicy(dir / "full").trained_steps(), 300);
   const CommandResult rest = run_skyrelay("--no-progress --threads 1 train --resume " + (dir / "part").string());
   ASSERT_EQ(rest.exit_code, 0) << rest.output;
   EXPECT_NE(rest.output.find("resuming at step 130"), std::string::npos) << rest.output;
