@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/version.h"
@@ -62,9 +63,24 @@ TerrainStack make_synthetic_terrain(const SyntheticTerrainOptions& o) {
   if (o.cols < 2 || o.rows < 2)
     throw InputError("synthetic terrain: grid " + std::to_string(o.cols) + " x " + std::to_string(o.rows) +
                      " cells, expected at least 2 x 2");
-  if (!(o.cell_m > 0) || !std::isfinite(o.cell_m) || !std::isfinite(o.west_m) || !std::isfinite(o.north_m) ||
-      !std::isfinite(o.base_m) || !std::isfinite(o.relief_m) || o.relief_m < 0)
-    throw InputError("synthetic terrain: expected a positive cell size, finite origin and non-negative relief");
+  if (static_cast<double>(o.cols) * o.rows > static_cast<double>(kMaxStackCells))
+    throw InputError("synthetic terrain: grid " + std::to_string(o.cols) + " x " + std::to_string(o.rows) +
+                     " cells exceeds the limit of " + std::to_string(kMaxStackCells) + " cells");
+  auto bad = [](const char* what, double v, const char* expected) {
+    std::ostringstream os;
+    os << "synthetic terrain: " << what << " " << v << ": expected " << expected;
+    throw InputError(os.str());
+  };
+  if (!(o.cell_m > 0) || !std::isfinite(o.cell_m)) bad("cell size (--cell)", o.cell_m, "a finite size > 0 m");
+  if (!std::isfinite(o.west_m) || !std::isfinite(o.north_m))
+    bad("origin (--origin) coordinate", std::isfinite(o.west_m) ? o.north_m : o.west_m, "finite coordinates");
+  if (!std::isfinite(o.base_m)) bad("base height (--base)", o.base_m, "a finite height");
+  if (!std::isfinite(o.relief_m) || o.relief_m < 0) bad("relief (--relief)", o.relief_m, "a finite height >= 0 m");
+  if (o.base_m < kMinElevationM || o.base_m + o.relief_m > kMaxElevationM) {
+    std::ostringstream range;
+    range << "base and base + relief within " << kMinElevationM << ".." << kMaxElevationM << " m";
+    bad("base height (--base)", o.base_m, range.str().c_str());
+  }
   TerrainStack s;
   s.grid = GridSpec{o.west_m, o.north_m, o.cell_m, o.cols, o.rows};
   s.epsg = o.epsg;

@@ -135,6 +135,8 @@ const BadInput kCases[] = {
   {"TerrainExtentOutsideData", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --extent 400000,900000,404000,904000 --out {dir}/out.tif", 2, "outside|no dem|covers no", {"out.tif"}},
   {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
   {"TerrainPrepareOutputIsAFolder", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/a_folder", 2, "a_folder: output path is a directory", {"a_folder.png", "a_folder.json"}},
+  {"TerrainSynthTooLarge", "terrain synth --cols 100000 --rows 100000 --out {dir}/out.tif", 2, "grid 100000 x 100000 cells exceeds the limit of 400000000 cells", {"out.tif"}},
+  {"TerrainSynthBadCell", "terrain synth --cell nan --out {dir}/out.tif", 2, "synthetic terrain: cell size \\(--cell\\) nan: expected a finite size > 0 m", {"out.tif"}},
   {"TerrainOutputDirMissing", "terrain synth --out {dir}/no/such/dir/out.tif", 2, "does not exist", {}},
   {"TerrainOutputUnderAFile", "terrain synth --out {dir}/not_a_dir/out.tif", 2, "not_a_dir' is not a directory", {}},
   {"TerrainInfoMissing", "terrain info {dir}/nope.tif", 2, "nope\\.tif", {}},
