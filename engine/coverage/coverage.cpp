@@ -92,6 +92,7 @@ CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOption
   out.grid = grid;
   out.k_factor = links.scene().options().k_factor;
   out.earth_radius_m = links.scene().options().earth_radius_m;
+  out.options = options;
   out.tx = {options.tx_itm.e_m, options.tx_itm.n_m,
             terrain.surface_elevation_m(options.tx_itm.e_m, options.tx_itm.n_m) + options.tx_agl_m};
   out.los.assign(grid.size(), 255);

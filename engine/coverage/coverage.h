@@ -33,6 +33,7 @@ struct CoverageRaster {
   Point3 tx;                       ///< transmitter, z m AMSL
   double k_factor = kStandardK;    ///< effective Earth-radius factor used (from the LOS scene)
   double earth_radius_m = kEarthRadius_m;  ///< Earth radius used, m
+  CoverageOptions options;         ///< what it was computed with (the figure prints the link)
 };
 
 /// Throws InputError unless `options` is usable on `terrain`: transmitter inside the

@@ -126,7 +126,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   figure::draw_north_arrow(map, {14, 14}, 0.6);
 
   // ---- page: title, map, colour bar, legend ----------------------------------------------
-  const int title_h = 56, legend_h = 34, bar_w = 150, pad = 12;
+  const int title_h = 74, legend_h = 34, bar_w = 150, pad = 12;
   const int page_w = map.cols + bar_w + 2 * pad;
   const double attribution_scale = 0.4;
   const std::vector<std::string> attribution = attribution_lines(terrain);
@@ -141,6 +141,13 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
       << fixed(raster.tx.z_m, 1) << " m AMSL;  k = " << fixed(raster.k_factor, 4)
       << ";  " << fixed(g.cell_m, 0) << " m cells;  hillshade x" << fixed(options.shading.z_factor, 0);
   text(page, sub.str(), cv::Point(pad, 46), 0.45, kInk, 1);
+  const CoverageOptions& co = raster.options;
+  std::ostringstream link;
+  link << fixed(co.budget.freq_ghz, 3) << " GHz, " << fixed(co.budget.tx_power_dbm, 1) << " dBm, gains "
+       << fixed(co.budget.tx_gain_dbi, 1) << " / " << fixed(co.budget.rx_gain_dbi, 1) << " dBi;  TX "
+       << fixed(co.tx_agl_m, 1) << " m, RX " << fixed(co.rx_agl_m, 1) << " m above ground;  model "
+       << obstruction_model_name(co.model.model) << ";  radius " << fixed(co.radius_m / 1e3, 1) << " km";
+  text(page, link.str(), cv::Point(pad, 64), 0.45, kInk, 1);
 
   // Colour bar, top = rssi_max.
   const int bx = pad + map.cols + 28, by = title_h + 24, bh = std::max(120, map.rows - 60), bw = 24;
@@ -172,7 +179,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   cv::drawMarker(page, cv::Point(lx + 6, ly - 6), cv::Scalar(255, 0, 255), cv::MARKER_TRIANGLE_UP, 16, 2, cv::LINE_AA);
   text(page, "transmitter", cv::Point(lx + 20, ly), 0.5);
   lx += 20 + figure::text_width_px("transmitter", 0.5) + 28;
-  text(page, "grey: outside radius; blue: water", cv::Point(lx, ly), 0.5);
+  text(page, "outside the radius: grey land, blue water", cv::Point(lx, ly), 0.5);
 
   figure::draw_attribution(page, attribution, cv::Point(pad, title_h + map.rows + legend_h), page_w - 2 * pad,
                            attribution_scale);
