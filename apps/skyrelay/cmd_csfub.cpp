@@ -85,6 +85,10 @@ void add_precompute(CLI::App& parent) {
       return;
     }
     const CsfubCache cache = CsfubCache::compute(*world, p, progress());
+    if (p.resume)
+      spdlog::info("csfub: --resume kept {} of {} candidate blocks from {}.partial{}", cache.resumed_blocks(),
+                   cache.words(), p.out.string(),
+                   cache.resumed_blocks() == 0 ? " (none there, or none of this scenario and build)" : "");
     std::size_t bh = 0;
     for (std::size_t i = 0; i < cache.grid().size(); ++i) bh += cache.backhaul_ok(i);
     spdlog::info("csfub: {} candidates ({} with backhaul), {} receivers, {:.2f} s -> {}", cache.grid().size(), bh,

@@ -309,6 +309,7 @@ CsfubCache CsfubCache::compute(const RelayWorld& world, const CsfubPrecomputeOpt
     std::vector<std::vector<std::uint64_t>> keep;
     if (options.resume) keep = partial->read_valid();
     for (const auto& r : keep) store(r[0], r[1], r.data() + 2);
+    c.resumed_blocks_ = keep.size();
     partial->start(keep);
   }
 

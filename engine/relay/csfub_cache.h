@@ -75,6 +75,9 @@ class CsfubCache {
   [[nodiscard]] const std::string& key() const { return key_; }
   /// Seconds the compute took (0 for a loaded cache).
   [[nodiscard]] double compute_seconds() const { return compute_s_; }
+  /// Candidate blocks compute() took from the .partial file of a --resume (0 otherwise),
+  /// of words() in all.
+  [[nodiscard]] std::size_t resumed_blocks() const { return resumed_blocks_; }
 
   /// The provenance stamp of a cache for `world`: the cache format version, the build's
   /// software_id(), the scenario's cache key text (csfub_cache_key_text) and the terrain's
@@ -97,6 +100,7 @@ class CsfubCache {
   const std::uint64_t* data_ = nullptr;
   std::string key_;
   double compute_s_ = 0.0;
+  std::size_t resumed_blocks_ = 0;
 };
 
 }  // namespace skyrelay

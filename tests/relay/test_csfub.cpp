@@ -227,7 +227,7 @@ TEST(CsfubCacheFile, RoundTripResumeAndRejection) {
   // Resumed: finishes, removes the sidecar, and matches an uninterrupted run bit for bit.
   o.max_new_blocks = 0;
   o.resume = true;
-  (void)CsfubCache::compute(w, o);
+  EXPECT_EQ(CsfubCache::compute(w, o).resumed_blocks(), 3u);
   EXPECT_FALSE(std::filesystem::exists(dir / "c.csfub.partial"));
   CsfubPrecomputeOptions fresh;
   fresh.out = dir / "fresh.csfub";
@@ -298,7 +298,10 @@ TEST(CsfubCacheFile, ResumeSurvivesADamagedOrForeignSidecar) {
   o.resume = true;
   for (const auto& [what, bytes] : damaged) {
     write_bytes(side, bytes);
-    (void)CsfubCache::compute(w, o);
+    const std::size_t kept = CsfubCache::compute(w, o).resumed_blocks();
+    if (what != "half-written record" && what != "bit flip") {
+      EXPECT_EQ(kept, 0u) << what;
+    }
     EXPECT_EQ(test::read_file_bytes(file), expect) << what;
     EXPECT_FALSE(std::filesystem::exists(side)) << what;
     std::filesystem::remove(file);
