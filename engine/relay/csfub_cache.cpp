@@ -223,6 +223,9 @@ class PartialFile {
 class MappedFile {
  public:
   explicit MappedFile(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+      throw InputError(path.string() + ": is a folder, expected a CS-FUB cache file");
     fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0) throw InputError(path.string() + ": cannot open CS-FUB cache: " + std::strerror(errno));
     struct stat st {};

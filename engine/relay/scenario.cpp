@@ -167,9 +167,14 @@ void validate_scenario(const Scenario& s) {
   require(s.link.constant_nlos_db >= 0, s, "link.constant_nlos_db", "expected >= 0");
   require(s.candidates.spacing_m > 0, s, "candidates.spacing_m", "expected > 0");
   require(!s.candidates.altitudes_agl_m.empty(), s, "candidates.altitudes_agl_m", "expected at least one level");
-  for (double a : s.candidates.altitudes_agl_m)
+  for (std::size_t i = 0; i < s.candidates.altitudes_agl_m.size(); ++i) {
+    const double a = s.candidates.altitudes_agl_m[i];
     require(a >= s.uav.min_agl_m && a <= s.uav.max_agl_m, s, "candidates.altitudes_agl_m",
             "level " + num(a) + " m is outside the UAV altitude limits");
+    for (std::size_t j = 0; j < i; ++j)
+      require(s.candidates.altitudes_agl_m[j] != a, s, "candidates.altitudes_agl_m",
+              "level " + num(a) + " m is given twice (every level adds a copy of the grid)");
+  }
   require(!s.terrain.stack.empty(), s, "terrain.stack", "expected a path or \"auto\"");
   require(s.terrain.margin_m >= 0, s, "terrain.margin_m", "expected >= 0");
 }

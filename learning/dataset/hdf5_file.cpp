@@ -106,6 +106,7 @@ File File::create(const std::filesystem::path& path) {
 File File::open(const std::filesystem::path& path, bool write) {
   silence_errors();
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string() + ": is a folder, expected a dataset file");
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path.string() + ": file not found");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path.string() + ": not a skyrelay dataset (not an HDF5 file)");
   File f;

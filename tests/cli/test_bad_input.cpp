@@ -186,6 +186,7 @@ const BadInput kCases[] = {
   // ---- CS-FUB caches
   {"CsfubCacheMissing", "csfub run --scenario {dir}/ok.toml --cache {dir}/nope.csfub --steps 5 --out {dir}/run.csv", 2, "nope\\.csfub", {"run.csv"}},
   {"CsfubCacheTruncated", "csfub run --scenario {dir}/ok.toml --cache {dir}/truncated.csfub --steps 5 --out {dir}/run.csv", 2, "truncated\\.csfub", {"run.csv"}, true},
+  {"CsfubCacheIsAFolder", "csfub run --scenario {dir}/ok.toml --cache {dir}/a_folder --steps 5 --out {dir}/run.csv", 2, "a_folder: is a folder, expected a CS-FUB cache file", {"run.csv"}},
   {"CsfubCacheNotACache", "csfub run --scenario {dir}/ok.toml --cache {dir}/flat.tif --steps 5 --out {dir}/run.csv", 2, "flat\\.tif", {"run.csv"}},
   {"CsfubCacheForeignScenario", "csfub run --scenario {dir}/other.toml --cache {dir}/ok.csfub --steps 5 --out {dir}/run.csv", 2, "ok\\.csfub.*(scenario|match)", {"run.csv"}, true},
   {"CsfubRunFigureStepBeyond", "csfub run --scenario {dir}/ok.toml --steps 5 --png {dir}/run.png --png-step 7 --out {dir}/run.csv --geojson {dir}/run.geojson", 2, "CS-FUB figure: step 7 is beyond the episode's 5 steps", {"run.csv", "run.png", "run.geojson"}},

@@ -180,6 +180,8 @@ TEST(Scenario, ValuesBeyondTheirRangeNameTheKey) {
       {"[link]\naccess_tx_power_dbm = 1e6\n", "key 'link.access_tx_power_dbm': expected -50..90 dBm"},
       {"[bs]\ntx_power_dbm = 1e300\n", "key 'bs.tx_power_dbm': expected -50..90 dBm"},
       {"[bs]\ngain_dbi = -100\n", "key 'bs.gain_dbi': expected -30..60 dBi"},
+      {"[candidates]\naltitudes_agl_m = [60.0, 120.0, 60.0]\n",
+       "key 'candidates.altitudes_agl_m': level 60.0 m is given twice"},
       {"[link]\nuav_gain_dbi = 1e6\n", "key 'link.uav_gain_dbi': expected -30..60 dBi"},
       {"[link]\nuser_gain_dbi = 100\n", "key 'link.user_gain_dbi': expected -30..60 dBi"},
       {"[link]\ntau_access_dbm = 1e9\n", "key 'link.tau_access_dbm': expected -200..50 dBm"},
