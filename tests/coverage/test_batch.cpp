@@ -82,13 +82,15 @@ TEST(BatchSites, ReadsItmRowsWithOptionalColumns) {
   EXPECT_DOUBLE_EQ(o.tx_agl_m, 120.0);
 }
 
-TEST(BatchSites, ReadsLonLatInTheTerrainCrs) {
+TEST(BatchSites, ReadsLonLatInTheTerrainCrsAfterAByteOrderMark) {
   test::TempDir dir;
   const TerrainStack t = small_terrain();
-  // 9.35 W, 53.88 N is ITM (511236.78, 793130.87) (PROJ, EPSG:4326 -> EPSG:2157).
-  write_text(dir / "sites.csv", "lon,lat,name,agl_m\n-9.35,53.88,a,50\n");
+  // 9.35 W, 53.88 N is ITM (511236.78, 793130.87) (PROJ, EPSG:4326 -> EPSG:2157). The file
+  // starts with a UTF-8 byte order mark, as spreadsheets write "CSV UTF-8".
+  write_text(dir / "sites.csv", "\xEF\xBB\xBFlon,lat,name,agl_m\n-9.35,53.88,a,50\n");
   const auto sites = read_coverage_sites(dir / "sites.csv", t);
   ASSERT_EQ(sites.size(), 1u);
+  EXPECT_EQ(sites[0].name, "a");
   EXPECT_NEAR(sites[0].tx_itm.e_m, 511'236.78, 0.05);
   EXPECT_NEAR(sites[0].tx_itm.n_m, 793'130.87, 0.05);
 }
@@ -138,16 +140,6 @@ INSTANTIATE_TEST_SUITE_P(
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000\n", ":2: 3 columns, the header \\(line 1\\) has 4"},
         BadSites{"name,e_m,n_m,agl_m,model\na,505000,795000,30,foo\n", ":2: column 5 'model': expected knife-edge"},
         BadSites{"name,e_m,n_m,agl_m\n", "holds no site"}));
-
-TEST(BatchSites, AUtf8ByteOrderMarkBeforeTheHeaderIsSkipped) {
-  // As spreadsheets write "CSV UTF-8".
-  test::TempDir dir;
-  const TerrainStack t = small_terrain();
-  write_text(dir / "sites.csv", "\xEF\xBB\xBFname,e_m,n_m,agl_m\nhill,505000,795000,60\n");
-  const auto sites = read_coverage_sites(dir / "sites.csv", t);
-  ASSERT_EQ(sites.size(), 1u);
-  EXPECT_EQ(sites[0].name, "hill");
-}
 
 TEST(BatchSites, MissingFileIsAnInputError) {
   const TerrainStack t = small_terrain();
