@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <thread>
 
 #include <oneapi/tbb/global_control.h>
 
@@ -19,12 +20,13 @@
 namespace {
 long racy_total = 0;  // written by both tasks with no synchronisation: the race
 
-/// Spins until `flag` reaches `value` (relaxed loads: they order nothing), at most 5 s.
-void wait_for(const std::atomic<int>& flag, int value) {
+/// Spins until `flag` reaches `value` (relaxed loads: they order nothing), at most 60 s;
+/// false if it timed out (a machine so loaded that the second thread never came).
+bool wait_for(const std::atomic<int>& flag, int value) {
   const auto t0 = std::chrono::steady_clock::now();
-  while (flag.load(std::memory_order_relaxed) < value &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
-  }
+  while (flag.load(std::memory_order_relaxed) < value)
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(60)) return false;
+  return true;
 }
 }  // namespace
 
@@ -35,20 +37,31 @@ int main(int argc, char** argv) {
   // task 1 writes first; task 0 waits for that (relaxed: no order), runs a one-task loop
   // of its own (on its own thread), then writes. Only that inner loop's edges lie between
   // the two writes, and they must not order them.
-  std::atomic<int> started{0}, done{0};
-  skyrelay::parallel::for_each_index(0, 2, [&](int i) {
-    started.fetch_add(1, std::memory_order_relaxed);
-    wait_for(started, 2);
-    if (nested && i == 0) {
-      wait_for(done, 1);
-      long inner = 0;
-      skyrelay::parallel::for_each_index(0, 1, [&](int k) { inner = k + 1; });
-      racy_total += inner;
-      return;
-    }
-    racy_total += i + 1;
-    done.store(1, std::memory_order_relaxed);
-  });
-  std::printf("%s: total %ld (tasks started: %d)\n", nested ? "nested" : "flat", racy_total, started.load());
+  // A round whose tasks did not overlap (a wait timed out, or both ran on one thread)
+  // holds no race to find, so it is run again, at most five times; TSan stops the
+  // process at the first report (halt_on_error).
+  for (int round = 1; round <= 5; ++round) {
+    std::atomic<int> started{0}, done{0};
+    std::atomic<bool> overlapped{true};
+    std::thread::id ids[2];
+    skyrelay::parallel::for_each_index(0, 2, [&](int i) {
+      ids[i] = std::this_thread::get_id();
+      started.fetch_add(1, std::memory_order_relaxed);
+      if (!wait_for(started, 2)) overlapped = false;
+      if (nested && i == 0) {
+        if (!wait_for(done, 1)) overlapped = false;
+        long inner = 0;
+        skyrelay::parallel::for_each_index(0, 1, [&](int k) { inner = k + 1; });
+        racy_total += inner;
+        return;
+      }
+      racy_total += i + 1;
+      done.store(1, std::memory_order_relaxed);
+    });
+    const bool two_threads = overlapped && ids[0] != ids[1];
+    std::printf("%s, round %d: total %ld, tasks %s\n", nested ? "nested" : "flat", round, racy_total,
+                two_threads ? "overlapped on two threads" : "did not overlap (machine too loaded?)");
+    if (two_threads) break;
+  }
   return 0;
 }
