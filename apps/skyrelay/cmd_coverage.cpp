@@ -104,7 +104,7 @@ void run_coverage(const CoverageState& st) {
   const LosScene scene(terrain, los);
   const LinkEvaluator links(scene, options.model);
   const CoverageRaster cov = compute_coverage(links, options, progress());
-  write_coverage_geotiff(cov, terrain, options, st.out);
+  write_coverage_geotiff(cov, terrain, st.out);
   if (!st.png.empty()) write_coverage_png(cov, terrain, st.figure, st.png);
 
   std::size_t cells = 0, visible = 0, above = 0;

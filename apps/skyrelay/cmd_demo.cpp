@@ -104,7 +104,7 @@ void run_demo(const DemoOptions& o) {
   const CoverageRaster raster = compute_coverage(world.access_links(), cov, progress());
   const double cov_s = seconds_since(t0);
   const std::string cov_stem = "coverage_uav" + std::to_string(static_cast<int>(o.uav_agl_m)) + "m";
-  write_coverage_geotiff(raster, world.terrain(), cov, out / (cov_stem + ".tif"));
+  write_coverage_geotiff(raster, world.terrain(), out / (cov_stem + ".tif"));
   write_coverage_png(raster, world.terrain(), scenario.link.tau_access_dbm, out / (cov_stem + ".png"));
   std::size_t in_radius = 0, covered = 0;
   for (std::size_t i = 0; i < raster.rssi_dbm.size(); ++i) {

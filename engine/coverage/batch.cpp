@@ -272,7 +272,7 @@ std::vector<BatchSiteResult> run_coverage_batch(
       auto& links = evaluators[o.model.model];
       if (!links) links = std::make_unique<LinkEvaluator>(scene, o.model);
       const CoverageRaster cov = compute_coverage(*links, o, nullptr);
-      write_coverage_geotiff(cov, terrain, o, path, {{kBatchKeyItem, key}, {kSiteItem, site.name}});
+      write_coverage_geotiff(cov, terrain, path, {{kBatchKeyItem, key}, {kSiteItem, site.name}});
       for (std::size_t i = 0; i < cov.los.size(); ++i) {
         if (cov.los[i] == 255) continue;
         ++r.cells_in_radius;

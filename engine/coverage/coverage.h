@@ -69,16 +69,15 @@ struct CoverageFigureOptions {
 CoverageRaster compute_coverage(const LinkEvaluator& links, const CoverageOptions& options,
                                 Progress* progress = nullptr);
 
-/// Writes band 1 RSSI (float32, unit dBm, nodata NaN) and band 2 LOS (1 visible, 0 blocked,
-/// 255 outside the radius)
-/// as a tiled, compressed GeoTIFF on the terrain CRS, atomically. Both bands are
-/// float32 (a GeoTIFF holds one type for all bands), and the file's single nodata value
-/// (GDAL_NODATA is one tag per file) is NaN: band 2's 255 is a documented value, not a
-/// GDAL nodata. Metadata: transmitter, heights,
-/// radius, model and its parameters, k, frequency, power and gains, land-cover losses,
-/// terrain hash and provenance, software version, then `extra_metadata` (key, value).
+/// Writes band 1 RSSI (float32, unit dBm) and band 2 LOS (1 visible, 0 blocked) as a tiled,
+/// compressed GeoTIFF on the terrain CRS, atomically. Both bands are float32 (a GeoTIFF
+/// holds one type for all bands) and hold the file's single nodata value, NaN (GDAL_NODATA
+/// is one tag per file), outside the radius. Metadata: transmitter, heights, radius, model
+/// and its parameters, k, frequency, power and gains, land-cover losses (all from
+/// raster.options), terrain hash and provenance, software version, then `extra_metadata`
+/// (key, value).
 void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& terrain,
-                            const CoverageOptions& options, const std::filesystem::path& path,
+                            const std::filesystem::path& path,
                             const std::vector<std::pair<std::string, std::string>>& extra_metadata = {});
 
 /// What a coverage GeoTIFF holds, as read back by read_coverage_geotiff.

@@ -39,9 +39,10 @@ void write_band(GDALDataset& ds, int band, const std::vector<float>& data, const
 }  // namespace
 
 void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& terrain,
-                            const CoverageOptions& options, const std::filesystem::path& path,
+                            const std::filesystem::path& path,
                             const std::vector<std::pair<std::string, std::string>>& extra_metadata) {
   const GridSpec& g = raster.grid;
+  const CoverageOptions& options = raster.options;
   SKYRELAY_CHECK(raster.rssi_dbm.size() == g.size() && raster.los.size() == g.size(),
                  "coverage raster arrays do not match its grid");
   ensure_gdal_ready();

@@ -161,7 +161,7 @@ TEST(CoverageGeoTiff, RoundTripsBandsAndMetadata) {
   const CoverageRaster cov = compute_coverage(LinkEvaluator(scene, {}), fc.options);
   test::TempDir dir;
   const auto path = dir / "cov.tif";
-  write_coverage_geotiff(cov, fc.terrain, fc.options, path);
+  write_coverage_geotiff(cov, fc.terrain, path);
   EXPECT_EQ(test::list_dir(dir.path()), std::vector<std::string>{"cov.tif"});
 
   ensure_gdal_ready();
@@ -234,7 +234,7 @@ TEST(CoverageGeoTiff, BadOutputDirectoryLeavesNothing) {
   LosScene scene(fc.terrain, LosOptions{.k_factor = kInf});
   const CoverageRaster cov = compute_coverage(LinkEvaluator(scene, {}), fc.options);
   test::TempDir dir;
-  EXPECT_THROW(write_coverage_geotiff(cov, fc.terrain, fc.options, dir / "missing" / "cov.tif"), InputError);
+  EXPECT_THROW(write_coverage_geotiff(cov, fc.terrain, dir / "missing" / "cov.tif"), InputError);
   EXPECT_THROW(write_coverage_png(cov, fc.terrain, -90.0, dir / "missing" / "cov.png"), InputError);
   EXPECT_TRUE(test::list_dir(dir.path()).empty());
 }
