@@ -38,9 +38,7 @@ struct EvaluateOptions {
 void run_evaluate(const EvaluateOptions& o) {
   if (o.run.empty() == o.baseline.empty()) throw InputError("evaluate: give exactly one of --run RUN and --baseline NAME");
   if (o.out.empty()) throw InputError("--out: an output JSON file is required");
-  if (o.steps < -1 || o.steps == 0 || o.steps > kMaxEpisodeSteps)
-    throw InputError("--steps " + std::to_string(o.steps) + ": expected 1.." + std::to_string(kMaxEpisodeSteps) +
-                     " (or -1 for the scenario's T)");
+  validate_steps_option(o.steps);
   std::string data = o.data;
   std::uint64_t seed = o.seed;
   if (!o.run.empty()) {

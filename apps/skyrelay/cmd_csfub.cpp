@@ -115,9 +115,7 @@ void add_run(CLI::App& parent) {
   cmd->add_option("--png-scale", o->figure.px_per_cell, "Figure pixels per region cell");
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
-    if (o->steps < -1 || o->steps == 0 || o->steps > kMaxEpisodeSteps)
-      throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's T), got " +
-                       std::to_string(o->steps));
+    validate_steps_option(o->steps);
     if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
     require_distinct_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}});
     const int steps = o->steps < 0 ? s.uav.steps : o->steps;

@@ -58,9 +58,7 @@ void add_users(CLI::App& parent) {
   cmd->add_option("--geojson", o->geojson, "GeoJSON output file (WGS 84 LineStrings, one per user)");
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
-    if (o->steps < -1 || o->steps == 0 || o->steps > kMaxEpisodeSteps)
-      throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's T), got " +
-                       std::to_string(o->steps));
+    validate_steps_option(o->steps);
     require_distinct_outputs({{"--out", o->out}, {"--geojson", o->geojson}});
     const TerrainStack t = resolve_scenario_terrain(s, progress());
     const UserTrajectories traj = generate_user_trajectories(s, t, o->seed, o->steps);

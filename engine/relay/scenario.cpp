@@ -116,6 +116,12 @@ std::string scenario_origin(const Scenario& s) {
   return s.source_file.empty() ? std::string("scenario '" + s.name + "'") : s.source_file.string();
 }
 
+void validate_steps_option(int steps) {
+  if (steps < -1 || steps == 0 || steps > kMaxEpisodeSteps)
+    throw InputError("--steps: expected 1.." + std::to_string(kMaxEpisodeSteps) +
+                     " (or -1 for the scenario's T), got " + std::to_string(steps));
+}
+
 void validate_scenario(const Scenario& s) {
   require(is_file_name_safe(s.name), s, "name",
           "expected a file-name-safe name (letters, digits, '.', '_', '-'; it names the scenario's cache files), "

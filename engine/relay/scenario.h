@@ -21,6 +21,9 @@ namespace skyrelay {
 inline constexpr const char* kDefaultScenarioName = "lough-derg";
 /// Upper limit of an episode's length T, steps (uav.steps and every --steps option).
 inline constexpr int kMaxEpisodeSteps = 1'000'000;
+/// Throws InputError "--steps: expected 1..1000000 (or -1 for the scenario's T), got X"
+/// unless `steps` is -1 or 1..kMaxEpisodeSteps: the check of every command's --steps.
+void validate_steps_option(int steps);
 /// Accepted ranges of scenario values (validate_scenario), besides the powers, gains and
 /// heights of propagation/validation.h: a 1e6 m/s user walked for minutes a step.
 inline constexpr double kMaxUserSpeedMps = 100.0;        ///< users.speed_mps

@@ -240,7 +240,7 @@ TEST(TrainCli, BadInputFailsCleanly) {
            (dir / "x").string(),
        "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
       {"EvaluateStepsOutOfRange", "evaluate --baseline random --data " + data + " --steps -7 --out " + (dir / "x").string(),
-       "--steps -7: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\)"},
+       "--steps: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\), got -7"},
       {"ExperimentSeedsNegative", "experiment --seeds -2 --out " + (dir / "x").string(),
        "--seeds -2: expected a number of seeds >= 1 \\(0: the profile's\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
