@@ -140,7 +140,8 @@ void run_bench(const BenchOptions& o) {
   if (o.repeats < 1) throw InputError("--repeats " + std::to_string(o.repeats) + ": expected at least 1");
   require_finite(o.radius_m, "--radius-m");
   if (o.radius_m <= 0) throw InputError("--radius-m: expected a radius > 0 m");
-  validate_terminal_heights(o.tx_agl_m, CoverageOptions{}.rx_agl_m);
+  const double rx_agl_m = CoverageOptions{}.rx_agl_m;
+  validate_terminal_heights(o.tx_agl_m, rx_agl_m);
   if (!o.json.empty()) { AtomicOutput probe(o.json); }
 
   // ---- terrain -----------------------------------------------------------------------------
@@ -167,7 +168,6 @@ void run_bench(const BenchOptions& o) {
   const Point2 centre = g.cell_from_itm(scenario_centre.e_m, scenario_centre.n_m) ? scenario_centre : g.centre();
   const double spread_m = std::min(20'000.0, 0.25 * std::min(g.cols, g.rows) * g.cell_m);
   const std::vector<Point2> sites = spread_sites(g, centre, spread_m, o.sites);
-  const double rx_agl_m = CoverageOptions{}.rx_agl_m;
 
   const LosOptions los;  // the project's defaults (k = 4/3)
   const auto t_build = std::chrono::steady_clock::now();

@@ -31,7 +31,8 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
     os << "transmitter position (" << o.tx_itm.e_m << ", " << o.tx_itm.n_m << "): expected finite coordinates";
     throw InputError(os.str());
   }
-  if (!terrain.grid.cell_from_itm(o.tx_itm.e_m, o.tx_itm.n_m)) {
+  const auto tx_cell = terrain.grid.cell_from_itm(o.tx_itm.e_m, o.tx_itm.n_m);
+  if (!tx_cell) {
     os.precision(10);
     os << "transmitter (" << o.tx_itm.e_m << ", " << o.tx_itm.n_m << ") lies outside the terrain (E "
        << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
@@ -45,8 +46,8 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
   }
   // The one receiver that can coincide with the transmitter: the one of the cell whose
   // centre the transmitter stands on (every raster holds it, as radius >= 0).
-  if (const auto cell = terrain.grid.cell_from_itm(o.tx_itm.e_m, o.tx_itm.n_m)) {
-    const auto [c, r] = *cell;
+  {
+    const auto [c, r] = *tx_cell;
     const Point2 p = terrain.grid.itm_from_cell(c, r);
     const double z_m = terrain.surface_elevation_m(p.e_m, p.n_m);
     if (p.e_m == o.tx_itm.e_m && p.n_m == o.tx_itm.n_m && z_m + o.tx_agl_m == z_m + o.rx_agl_m) {

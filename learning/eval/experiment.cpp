@@ -121,11 +121,11 @@ void validate_profile(const ExperimentProfile& p) {
   if (p.eval_steps < 1 || p.eval_steps > kMaxEpisodeSteps) throw InputError("profile eval_steps: expected 1..1e6");
   const auto reprs = split_list(p.representations);
   if (reprs.empty()) throw InputError("profile representations: none given");
-  for (std::size_t i = 0; i < reprs.size(); ++i) {
-    const std::string& r = reprs[i];
+  std::set<std::string> seen;
+  for (const std::string& r : reprs) {
     if (r != "raw" && r != "pca" && r != "ae" && r != "vae")
       throw InputError("profile representations: '" + r + "' (expected raw, pca, ae, vae)");
-    if (std::find(reprs.begin(), reprs.begin() + static_cast<std::ptrdiff_t>(i), r) != reprs.begin() + static_cast<std::ptrdiff_t>(i))
+    if (!seen.insert(r).second)
       throw InputError("profile representations: '" + r + "' is given twice (each is one job per seed)");
   }
   latent_list(p);
