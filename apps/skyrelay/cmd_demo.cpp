@@ -15,6 +15,7 @@
 
 #include "cli.h"
 #include "coverage/coverage.h"
+#include "propagation/validation.h"
 #include "relay/csfub_output.h"
 #include "relay/episode.h"
 #include "relay/scenario.h"
@@ -167,7 +168,10 @@ void add_demo_commands(CLI::App& root) {
   cmd->add_flag("--synthetic", o->synthetic, "Use the seeded synthetic terrain instead of real data");
   cmd->callback([o] {
     require_finite(o->uav_agl_m, "--uav-agl");
-    if (o->uav_agl_m <= 0) throw InputError("--uav-agl: expected a height above ground > 0 m");
+    // Checked here, before the terrain is prepared, not first by the coverage step.
+    if (o->uav_agl_m <= 0 || o->uav_agl_m > kMaxTerminalHeightM)
+      throw InputError(fmt::format("--uav-agl {:g}: expected a height above ground in (0, {:g}] m", o->uav_agl_m,
+                                   kMaxTerminalHeightM));
     run_demo(*o);
   });
 }

@@ -171,6 +171,7 @@ const BadInput kCases[] = {
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: cannot read the sites file", {"batch"}},
   // ---- bench
   {"BenchNoSites", "bench --terrain {dir}/flat.tif --sites 0 --json {dir}/bench.json", 2, "--sites 0: expected at least 1 site", {"bench.json"}},
+  {"DemoUavAglOutOfRange", "demo --synthetic --uav-agl 20000 --out-dir {dir}/demo", 2, "--uav-agl 20000: expected a height above ground in \\(0, 10000\\] m", {"demo"}},
   {"BenchNegativeTxHeight", "bench --terrain {dir}/flat.tif --tx-agl -5 --json {dir}/bench.json", 2, "transmitter height -5 m AGL: expected a finite height in 0\\.\\.10000 m", {"bench.json"}},
   // ---- scenarios
   {"ScenarioMissing", "scenario show {dir}/nope.toml", 2, "nope", {}},
