@@ -176,6 +176,13 @@ void prepare_dataset(const ExperimentProfile& p, const fs::path& out, Progress* 
   write_file_atomic(out / "data" / "dataset.json", j.dump(1) + "\n");
 }
 
+/// True when `dir` holds no file but its profile.toml (empty folders aside).
+bool holds_no_work(const fs::path& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (!e.is_directory() && e.path() != dir / "profile.toml") return false;
+  return true;
+}
+
 }  // namespace
 
 ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOptions& o, Progress* progress,
@@ -190,11 +197,13 @@ ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOpt
   if (ec) throw InputError(o.out.string() + ": cannot create the experiment folder (" + ec.message() + ")");
   const std::string text = profile_toml(p);
   const fs::path prof = o.out / "profile.toml";
-  if (fs::exists(prof)) {
-    if (read_text(prof) != text)
-      throw InputError(prof.string() + ": the folder holds another experiment's profile; choose another --out");
-  } else {
+  if (!fs::exists(prof) || (read_text(prof) != text && holds_no_work(o.out))) {
+    // A run that stopped before its first output (a bad scenario, say) leaves only its
+    // profile: the next run may start over with another one.
     write_file_atomic(prof, text);
+  } else if (read_text(prof) != text) {
+    throw InputError(prof.string() + ": the folder holds another experiment's profile and its results; choose "
+                     "another --out");
   }
   prepare_dataset(p, o.out, progress, notify);
   ExperimentSummary sum;

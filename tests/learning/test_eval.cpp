@@ -266,7 +266,14 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   EXPECT_NE(again.output.find("0 jobs run, 14 were done before"), std::string::npos) << again.output;
   const CommandResult other = run_skyrelay("--no-progress experiment --profile quick --out " + (dir / "one").string());
   EXPECT_EQ(other.exit_code, 2) << other.output;
-  EXPECT_NE(other.output.find("another experiment's profile"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("another experiment's profile and its results"), std::string::npos) << other.output;
+  // A folder holding only the profile of a run that stopped before any output is taken
+  // over by the next profile.
+  fs::create_directories(dir / "stale" / "data");
+  std::ofstream(dir / "stale" / "profile.toml") << "name = \"stopped early\"\n";
+  const CommandResult stale = run_skyrelay(common + "--prepare --out " + (dir / "stale").string());
+  ASSERT_EQ(stale.exit_code, 0) << stale.output;
+  EXPECT_EQ(read_file_bytes(dir / "stale" / "profile.toml"), read_file_bytes(dir / "one" / "profile.toml"));
 
   // A report script that fails is a run failure (exit 3); bad --shard and evaluate
   // arguments are bad input.
