@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <sstream>
 
 #include <Eigen/Core>
 
@@ -13,15 +14,27 @@
 
 namespace skyrelay::rl {
 
+namespace {
+/// "<name> <value>: expected <what>" as InputError, the value printed as given.
+[[noreturn]] void bad_value(const char* name, double value, const char* what) {
+  std::ostringstream os;
+  os << name << ' ' << value << ": expected " << what;
+  throw InputError(os.str());
+}
+}  // namespace
+
 void validate_cql_config(const CqlConfig& c) {
-  if (c.batch_size <= 0) throw InputError("cql batch_size " + std::to_string(c.batch_size) + ": expected > 0");
-  if (!(c.gamma >= 0 && c.gamma <= 1)) throw InputError("cql gamma: expected a number in [0, 1]");
-  if (!(std::isfinite(c.learning_rate) && c.learning_rate > 0)) throw InputError("cql learning_rate: expected a finite number > 0");
-  if (!(std::isfinite(c.alpha) && c.alpha >= 0)) throw InputError("cql alpha: expected a finite number >= 0");
-  if (!(c.tau > 0 && c.tau <= 1)) throw InputError("cql tau: expected a number in (0, 1]");
-  if (c.hidden_units <= 0 || c.hidden_layers < 0) throw InputError("cql hidden_units > 0 and hidden_layers >= 0 expected");
-  if (c.td_loss != "huber" && c.td_loss != "mse") throw InputError("cql td_loss '" + c.td_loss + "': expected huber or mse");
-  if (!(std::isfinite(c.grad_clip_norm) && c.grad_clip_norm >= 0)) throw InputError("cql grad_clip_norm: expected a finite number >= 0");
+  // Names are the train command's flags where it has one, else the config.toml key.
+  if (c.batch_size <= 0) bad_value("--batch", c.batch_size, "a minibatch size > 0");
+  if (!(c.gamma >= 0 && c.gamma <= 1)) bad_value("cql.gamma", c.gamma, "a number in [0, 1]");
+  if (!(std::isfinite(c.learning_rate) && c.learning_rate > 0)) bad_value("--lr", c.learning_rate, "a finite number > 0");
+  if (!(std::isfinite(c.alpha) && c.alpha >= 0)) bad_value("--alpha", c.alpha, "a finite number >= 0");
+  if (!(c.tau > 0 && c.tau <= 1)) bad_value("cql.tau", c.tau, "a number in (0, 1]");
+  if (c.hidden_units <= 0) bad_value("cql.hidden_units", c.hidden_units, "a width > 0");
+  if (c.hidden_layers < 0) bad_value("cql.hidden_layers", c.hidden_layers, "a number of layers >= 0");
+  if (c.td_loss != "huber" && c.td_loss != "mse") throw InputError("--td-loss '" + c.td_loss + "': expected huber or mse");
+  if (!(std::isfinite(c.grad_clip_norm) && c.grad_clip_norm >= 0))
+    bad_value("cql.grad_clip_norm", c.grad_clip_norm, "a finite number >= 0 (0: no clipping)");
 }
 
 QNetworkImpl::QNetworkImpl(std::int64_t state_dim, int hidden_units, int hidden_layers) {

@@ -28,8 +28,11 @@ void validate_train_config(const TrainConfig& c) {
   if (c.data.empty()) throw InputError("--data: a dataset file is required");
   if (c.seed < 0) throw InputError("--seed " + std::to_string(c.seed) + ": expected >= 0");
   if (c.steps <= 0) throw InputError("--steps " + std::to_string(c.steps) + ": expected a positive number of steps");
-  if (c.log_interval_steps <= 0 || c.checkpoint_interval_steps <= 0)
-    throw InputError("log and checkpoint intervals: expected a positive number of steps");
+  if (c.log_interval_steps <= 0)
+    throw InputError("--log-interval " + std::to_string(c.log_interval_steps) + ": expected a positive number of steps");
+  if (c.checkpoint_interval_steps <= 0)
+    throw InputError("--checkpoint-interval " + std::to_string(c.checkpoint_interval_steps) +
+                     ": expected a positive number of steps");
 }
 
 std::string train_config_toml(const TrainConfig& c) { return config::to_toml(c, "skyrelay train: resolved config"); }
