@@ -4,7 +4,9 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <string>
 
 #include "cli.h"
 #include "relay/mobility.h"
@@ -42,7 +44,16 @@ void add_show(CLI::App& parent) {
       spdlog::info("scenario '{}': valid on terrain {} x {} cells ({})", s.name, t.grid.cols, t.grid.rows,
                    t.content_hash().substr(0, 12));
     }
-    std::fputs(scenario_to_toml(s).c_str(), stdout);
+    // The stack as the commands read it, so that the output works from any folder.
+    Scenario shown = s;
+    if (s.terrain.stack != "auto")
+      shown.terrain.stack = std::filesystem::absolute(scenario_stack_file(s)).lexically_normal().string();
+    std::string text = scenario_to_toml(shown);
+    // Optional keys have no default to print: name them, so that every key is listed.
+    if (s.users.start_itm.empty())
+      text += "\n# users.start_itm (unset: random starts, see users.start_radius_m) = [[E, N], ...], one per user\n";
+    if (!s.uav.start_itm) text += "# uav.start_itm (unset: the region centre) = [E, N]\n";
+    std::fputs(text.c_str(), stdout);
   });
 }
 

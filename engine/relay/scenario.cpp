@@ -189,6 +189,12 @@ std::string scenario_to_toml(const Scenario& s) {
   return config::to_toml(s, "skyrelay scenario (resolved: every field, defaults included)");
 }
 
+std::filesystem::path scenario_stack_file(const Scenario& s) {
+  std::filesystem::path path = s.terrain.stack;
+  if (path.is_relative() && !s.source_file.empty()) path = s.source_file.parent_path() / path;
+  return path;
+}
+
 std::string csfub_cache_key_text(const Scenario& s) { return config::key_text(s, "csfub-key-v3"); }
 
 GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {

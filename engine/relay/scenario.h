@@ -189,6 +189,9 @@ std::string scenario_origin(const Scenario& s);
 /// The resolved scenario as TOML (every field, defaults included); parse_scenario of the
 /// result gives the same scenario.
 std::string scenario_to_toml(const Scenario& s);
+/// The terrain stack file a scenario names (terrain.stack other than "auto"): a relative
+/// path is taken from the scenario file's folder.
+std::filesystem::path scenario_stack_file(const Scenario& s);
 
 /// The region's cells on the terrain grid (cell size = terrain cell). Throws InputError
 /// if the region does not lie on the terrain's cell edges or leaves the terrain.

@@ -96,9 +96,7 @@ TerrainStack resolve_scenario_terrain(const Scenario& s, Progress* progress) {
                        e.what());
     }
   } else {
-    std::filesystem::path path = s.terrain.stack;
-    if (path.is_relative() && !s.source_file.empty()) path = s.source_file.parent_path() / path;
-    stack = load_terrain_stack(path);
+    stack = load_terrain_stack(scenario_stack_file(s));
   }
   validate_scenario_on_terrain(s, stack);
   return stack;

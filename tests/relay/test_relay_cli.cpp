@@ -62,6 +62,17 @@ TEST(RelayCli, ShowPrintsTheResolvedScenario) {
   EXPECT_EQ(again.name, "lough-derg");
 }
 
+TEST(RelayCli, ShowPrintsTheStackAsReadAndNamesTheUnsetStarts) {
+  CliFixture f;
+  const auto r = test::run_skyrelay("scenario show " + (f.dir / "s.toml").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // terrain.tif, relative to the scenario file, is printed as the path the commands read.
+  const Scenario shown = parse_scenario(r.output, "show-output");
+  EXPECT_EQ(std::filesystem::path(shown.terrain.stack), std::filesystem::absolute(f.dir / "terrain.tif").lexically_normal()) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("# users.start_itm (unset"));
+  EXPECT_THAT(r.output, HasSubstr("# uav.start_itm (unset"));
+}
+
 TEST(RelayCli, UsersPrecomputeAndRunEndToEnd) {
   CliFixture f;
   const std::string s = (f.dir / "s.toml").string(), d = f.dir.path().string();
