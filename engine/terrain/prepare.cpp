@@ -33,18 +33,23 @@ namespace {
 
 constexpr const char* kCacheKeyItem = "SKYRELAY_CACHE_KEY";
 
-/// Attribution of the files of the Ireland data folder, by file name.
+/// Attribution of the files of the Ireland data folder, recognised by content (their
+/// SHA-256, as in its PROVENANCE.md), so that a renamed copy keeps its credit and another
+/// file under a shipped name gets none.
 struct KnownSource {
-  const char* file;
+  const char* file;  ///< its name in the data folder
+  const char* sha256;
   const char* attribution;
 };
 constexpr KnownSource kKnownSources[] = {
-    {kDefaultGebcoDem, "GEBCO_2014 Grid, version 20150318, www.gebco.net"},
-    {kDefaultShannonDem,
+    {kDefaultGebcoDem, "5abe823f2e99b09bdcc7058f49e9266cee3c4e8a1e0119f76b6be1e909e89b94",
+     "GEBCO_2014 Grid, version 20150318, www.gebco.net"},
+    {kDefaultShannonDem, "0052c9686607bd7dcf5f0bcba7ea70432b0aac54ba1005488e1788c0ea8512c3",
      "Terrain Tiles (Mapzen/Tilezen, AWS Open Data) \xE2\x80\x94 SRTM courtesy of NASA/USGS"},
-    {kDefaultLandcover,
+    {kDefaultLandcover, "b4cf5226f7cb2334301ba1256dac8f6dae2d233f3faf57144ebcd885e4d972ab",
      "\xC2\xA9 European Union, Copernicus Land Monitoring Service 2018, European Environment Agency (EEA)"},
-    {kDefaultLandmask, "GSHHG 2.3.7 full resolution (Wessel & Smith; Debian gmt-gshhg-full), LGPL-3+"},
+    {kDefaultLandmask, "d203ae2dff17b623408d82e115aa9f17d875178c1f3da3bed8d2e1537b3c8743",
+     "GSHHG 2.3.7 full resolution (Wessel & Smith; Debian gmt-gshhg-full), LGPL-3+"},
 };
 
 /// Owners of the option blocks of GDAL's utility functions (freed on every path).
@@ -255,9 +260,14 @@ std::vector<float> warp_to_grid(GDALDataset& src, const std::string& name, const
   return gdal::read_band_f32(*dst, 1, name);
 }
 
-std::string attribution_of(const fs::path& p) {
+std::string attribution_of(const TerrainInput& in) {
   for (const auto& k : kKnownSources)
-    if (p.filename() == k.file) return k.attribution;
+    if (in.sha256 == k.sha256) return k.attribution;
+  for (const auto& k : kKnownSources)
+    if (in.path.filename() == k.file)
+      spdlog::warn("terrain: {} has a shipped file's name but other content, so its source is not known; credit it "
+                   "with --attribution TEXT",
+                   in.path.string());
   return "";
 }
 
@@ -552,7 +562,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   md["SKYRELAY_CLASS_TABLE_SHA256"] = table_input->sha256;
   std::vector<std::string> attributions;
   for (const auto& in : plan.inputs)
-    if (const std::string a = attribution_of(in.path); !a.empty()) attributions.push_back(a);
+    if (const std::string a = attribution_of(in); !a.empty()) attributions.push_back(a);
   for (const auto& a : o.attributions) attributions.push_back(a);
   for (std::size_t k = 0; k < attributions.size(); ++k)
     md["SKYRELAY_ATTRIBUTION_" + std::to_string(k)] = attributions[k];

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <string>
 
 #include "core/error.h"
 #include "core/hash.h"
@@ -383,6 +385,22 @@ TEST(TerrainFusion, MetadataRecordsSourcesHashesAndAttributions) {
   EXPECT_EQ(s.metadata.at("SKYRELAY_FORMAT"), kTerrainFormatVersion);
   EXPECT_EQ(s.metadata.at("SKYRELAY_CACHE_KEY").size(), 64u);
   EXPECT_EQ(s.epsg, 2157);
+}
+
+TEST(TerrainFusion, ShippedFilesAreCreditedByContentNotByName) {
+  TinyWorld w;
+  w.add_dem("dem.tif", RasterSpec{}, value_1);
+  // The shipped land mask under another name keeps its credit; a file of this test under
+  // the shipped land-cover name gets none.
+  std::filesystem::copy_file(test::ireland_data_dir() / kDefaultLandmask, w.dir / "my_mask.tif");
+  w.options.landmask = w.dir / "my_mask.tif";
+  w.set_landcover([](int, int) { return 231.0; }, kDefaultLandcover);
+  const TerrainStack s = prepare_terrain(w.options);
+  std::string all;
+  for (const auto& [k, v] : s.metadata)
+    if (k.rfind("SKYRELAY_ATTRIBUTION_", 0) == 0) all += v + "\n";
+  EXPECT_NE(all.find("GSHHG 2.3.7"), std::string::npos) << all;
+  EXPECT_EQ(all.find("Copernicus"), std::string::npos) << all;
 }
 
 }  // namespace
