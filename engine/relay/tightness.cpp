@@ -240,10 +240,13 @@ TightnessRun run_tightness(const RelayWorld& world, const TightnessConfig& c, st
     total += static_cast<std::size_t>(trajectories.back().steps / every_steps + 1);
   }
   progress_begin(progress, "tightness steps", total);
-  for (const UserTrajectories& users : trajectories) {
+  for (std::size_t ep = 0; ep < trajectories.size(); ++ep) {
+    const UserTrajectories& users = trajectories[ep];
     for (int t = 0; t <= users.steps; t += every_steps) {
       const auto now = users.step(t);
       TightnessStep st;
+      st.seed = first_seed + ep;
+      st.t = t;
       auto t0 = Clock::now();
       st.n_star = exact.evaluate(now).n_star;
       st.exact_s = secs(t0);
@@ -302,12 +305,10 @@ std::string tightness_table(const TightnessRun& run) {
 }
 
 std::string tightness_csv(std::span<const TightnessStep> steps) {
-  std::string o = "step,n_star,n_dense,n_refined,exact_us,dense_us,refine_us,refine_links\n";
-  for (std::size_t i = 0; i < steps.size(); ++i) {
-    const TightnessStep& s = steps[i];
-    o += fmt::format("{},{},{},{},{:.1f},{:.1f},{:.1f},{}\n", i, s.n_star, s.n_dense, s.n_refined, 1e6 * s.exact_s,
-                     1e6 * s.dense_s, 1e6 * s.refine_s, s.refine_links);
-  }
+  std::string o = "seed,t,n_star,n_dense,n_refined,exact_us,dense_us,refine_us,refine_links\n";
+  for (const TightnessStep& s : steps)
+    o += fmt::format("{},{},{},{},{},{:.1f},{:.1f},{:.1f},{}\n", s.seed, s.t, s.n_star, s.n_dense, s.n_refined,
+                     1e6 * s.exact_s, 1e6 * s.dense_s, 1e6 * s.refine_s, s.refine_links);
   return o;
 }
 

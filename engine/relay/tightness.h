@@ -118,6 +118,8 @@ RefineResult refine_csfub(const DenseLattice& lattice, const TightnessConfig& c,
 
 /// One step of the tightness study.
 struct TightnessStep {
+  std::uint64_t seed = 0;  ///< the episode's user seed
+  int t = 0;               ///< the users' sample, 0..T (the last is T, after the episode's final step)
   int n_star = 0;     ///< over P_t (ExactCsfub::evaluate(users))
   int n_dense = 0;    ///< N** over the dense set and P_t (so >= n_star)
   int n_refined = 0;  ///< refine_csfub (>= n_star, <= n_dense)
@@ -134,7 +136,8 @@ struct TightnessRun {
 };
 
 /// The study: episodes with user seeds first_seed.. (users only: the bound does not depend
-/// on the UAV), every `every_steps`-th step from t = 0, each step timed: exact mode, the
+/// on the UAV), every `every_steps`-th sample from t = 0 up to T (the users' T + 1
+/// samples; an episode evaluates t < T), each step timed: exact mode, the
 /// dense set, the refinement (which starts from exact mode's N*; its time excludes it).
 TightnessRun run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed, int episodes,
                            int every_steps, int steps = -1, Progress* progress = nullptr);

@@ -87,6 +87,12 @@ TEST(Tightness, RefinementLiesBetweenTheBoundAndTheDenseSet) {
   EXPECT_NE(table.find("| steps evaluated | 10 |"), std::string::npos) << table;
   const std::string csv = tightness_csv(steps);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 11) << csv;
+  // Rows name the episode's seed and the users' sample t, not a running index.
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "seed,t,n_star,n_dense,n_refined,exact_us,dense_us,refine_us,refine_links");
+  EXPECT_EQ(steps[5].seed, 2u);
+  EXPECT_EQ(steps[5].t, 0);
+  EXPECT_EQ(steps[9].t, 40);
+  EXPECT_EQ(csv.find("\n2,40,"), csv.rfind('\n', csv.size() - 2)) << csv;
 }
 
 TEST(Tightness, RefinementWithoutABudgetLimitEqualsTheDenseSet) {
