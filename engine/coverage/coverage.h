@@ -59,6 +59,15 @@ struct CoverageFigureOptions {
   double crop_margin = 1.08;
 };
 
+/// Whether some finite RSSI of the raster lies below rssi_min_dbm or above rssi_max_dbm
+/// of the figure's colour scale (drawn in the scale's end colours): the PNG's colour bar
+/// then ends in a pointed cap on that side.
+struct ColourScaleClipping {
+  bool below = false;
+  bool above = false;
+};
+ColourScaleClipping colour_scale_clipping(const CoverageRaster& raster, const CoverageFigureOptions& options);
+
 /// Fills a coverage raster for every cell of the terrain grid. Throws InputError if the
 /// transmitter lies outside the terrain, below the surface, or any value is non-finite
 /// or out of range (negative radius, ...): see validate_coverage_options.

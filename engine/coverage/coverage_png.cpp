@@ -30,6 +30,16 @@ cv::Vec3b colour_of(const cv::Mat& lut, int level) { return lut.at<cv::Vec3b>(0,
 
 }  // namespace
 
+ColourScaleClipping colour_scale_clipping(const CoverageRaster& raster, const CoverageFigureOptions& options) {
+  ColourScaleClipping c;
+  for (const float v : raster.rssi_dbm) {
+    if (!std::isfinite(v)) continue;
+    c.below |= v < options.rssi_min_dbm;
+    c.above |= v > options.rssi_max_dbm;
+  }
+  return c;
+}
+
 void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrain, double contour_dbm,
                         const std::filesystem::path& path) {
   CoverageFigureOptions options;
@@ -150,13 +160,24 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   text(page, link.str(), cv::Point(pad, 64), 0.45, kInk, 1);
 
   // Colour bar, top = rssi_max.
-  const int bx = pad + map.cols + 28, by = title_h + 24, bh = std::max(120, map.rows - 60), bw = 24;
+  // Values beyond the scale take its end colours: a pointed cap on that end says so.
+  const ColourScaleClipping clip = colour_scale_clipping(raster, options);
+  const int cap_h = 14;
+  const int bx = pad + map.cols + 28, by = title_h + 24 + (clip.above ? cap_h : 0);
+  const int bh = std::max(120, map.rows - 60 - cap_h), bw = 24;
   for (int y = 0; y < bh; ++y) {
     const int level = static_cast<int>(std::lround(255.0 * (1.0 - static_cast<double>(y) / (bh - 1))));
     cv::line(page, cv::Point(bx, by + y), cv::Point(bx + bw - 1, by + y), cv::Scalar(colour_of(lut, level)), 1);
   }
   cv::rectangle(page, cv::Rect(bx - 1, by - 1, bw + 2, bh + 2), kInk, 1);
-  text(page, "dBm", cv::Point(bx, by - 8), 0.5, kInk, 1);
+  auto cap = [&](int base_y, int tip_y, int level) {
+    const std::vector<cv::Point> tri{{bx - 1, base_y}, {bx + bw, base_y}, {bx + bw / 2, tip_y}};
+    cv::fillConvexPoly(page, tri, cv::Scalar(colour_of(lut, level)), cv::LINE_AA);
+    cv::polylines(page, tri, true, kInk, 1, cv::LINE_AA);
+  };
+  if (clip.above) cap(by - 1, by - 1 - cap_h, 255);
+  if (clip.below) cap(by + bh, by + bh + cap_h, 0);
+  text(page, "dBm", cv::Point(bx, by - 8 - (clip.above ? cap_h : 0)), 0.5, kInk, 1);
   const double step = span > 60 ? 10.0 : 5.0;
   for (double v = std::ceil(options.rssi_min_dbm / step) * step; v <= options.rssi_max_dbm + 1e-9; v += step) {
     const int y = by + static_cast<int>(std::lround((options.rssi_max_dbm - v) / span * (bh - 1)));

@@ -261,6 +261,22 @@ TEST(CoveragePng, WritesADecodablePicture) {
   // 31 x 31 covered cells (+8 % margin) upscaled by an integer factor to about 900 px.
   EXPECT_GE(ds->GetRasterXSize(), 800);
   EXPECT_LE(ds->GetRasterXSize(), 1300);
+  // The colour bar gets a cap on each side where the raster goes beyond the scale.
+  const auto lo = std::min_element(cov.rssi_dbm.begin(), cov.rssi_dbm.end(), [](float a, float b) {
+    return (std::isfinite(a) ? a : 1e30F) < (std::isfinite(b) ? b : 1e30F);
+  });
+  CoverageFigureOptions inside;
+  inside.rssi_min_dbm = *lo - 1.0;
+  inside.rssi_max_dbm = *lo + 200.0;
+  EXPECT_FALSE(colour_scale_clipping(cov, inside).below);
+  EXPECT_FALSE(colour_scale_clipping(cov, inside).above);
+  CoverageFigureOptions narrow;
+  narrow.rssi_min_dbm = *lo + 1.0;
+  narrow.rssi_max_dbm = *lo + 2.0;
+  EXPECT_TRUE(colour_scale_clipping(cov, narrow).below);
+  EXPECT_TRUE(colour_scale_clipping(cov, narrow).above);
+  write_coverage_png(cov, t, narrow, dir / "narrow.png");
+  EXPECT_TRUE(std::filesystem::exists(dir / "narrow.png"));
   CoverageFigureOptions bad;
   bad.rssi_min_dbm = -40.0;
   bad.rssi_max_dbm = -120.0;
