@@ -341,18 +341,31 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   text(fig, "full " + fixed(100 * b[2] / n, 1) + " %   partial " + fixed(100 * b[1] / n, 1) + " %   none " +
                 fixed(100 * b[0] / n, 1) + " %",
        {x, y}, 0.5);
+  // The page grows where the panel needs more room than the map.
+  const int min_rows = fig.rows;
+  auto ensure_rows = [&](int rows) {
+    if (rows <= fig.rows) return;
+    cv::Mat taller;
+    cv::copyMakeBorder(fig, taller, 0, rows - fig.rows, 0, 0, cv::BORDER_CONSTANT, kPaper);
+    fig = taller;
+  };
   y += 40;
-  text(fig, "Terrain: " + std::to_string(static_cast<int>(rg.cell_m)) + " m cells, ITM (EPSG:2157)", {x, y}, 0.45);
-  // Data attribution below; the page grows if the panel needs more room than the map.
+  text(fig, "Land cover (base map)", {x, y}, 0.55, kInk, 2);
+  y += 12;
+  ensure_rows(y + 40 * kLandClassCount);  // more than the legend's rows need; cut below
+  y = figure::draw_land_class_legend(fig, {x, y}, 0.5);
+  y += 24;
+  const std::string crs = terrain.epsg == 2157 ? "ITM (EPSG:2157)"
+                          : terrain.epsg > 0   ? "EPSG:" + std::to_string(terrain.epsg)
+                                               : "CRS without an EPSG code";
+  text(fig, "Terrain: " + std::to_string(static_cast<int>(rg.cell_m)) + " m cells, " + crs, {x, y}, 0.45);
+  // Data attribution below.
   y += 8;
   const std::vector<std::string> attribution = attribution_lines(terrain);
   const int attribution_w = panel_w - 48;
-  const int need_rows = y + figure::attribution_height_px(attribution, attribution_w, 0.4) + 12;
-  if (need_rows > fig.rows) {
-    cv::Mat taller;
-    cv::copyMakeBorder(fig, taller, 0, need_rows - fig.rows, 0, 0, cv::BORDER_CONSTANT, kPaper);
-    fig = taller;
-  }
+  const int need_rows = std::max(min_rows, y + figure::attribution_height_px(attribution, attribution_w, 0.4) + 12);
+  ensure_rows(need_rows);
+  fig = fig(cv::Rect(0, 0, fig.cols, need_rows)).clone();
   figure::draw_attribution(fig, attribution, {x, y}, attribution_w, 0.4);
   figure::write_png(fig, path);
 }
