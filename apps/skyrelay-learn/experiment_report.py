@@ -382,6 +382,11 @@ def main():
         L.append(f"| {k} | {n} | {tr:.1f} | {fit:.1f} | {sps:.0f} | {ev:.1f} |")
     L.append(f"\nTotal: training {total_train / 60:.1f} min, evaluation {total_eval / 60:.1f} min"
              + (f", dataset {dataset['seconds'] / 60:.1f} min." if dataset else "."))
+    resumed = [t["job"] for t in timings if int(t.get("resumed_from_step", "0") or 0) > 0]
+    if resumed:
+        L.append(f"\n{len(resumed)} job(s) resumed a stopped training ({', '.join(resumed[:4])}"
+                 + (", ..." if len(resumed) > 4 else "") + "): their times and CQL steps/s cover only the "
+                 "part after the resume (timings.csv, resumed_from_step).")
     # Paper-profile cost from these rates.
     if profile.get("name") != "paper" and rates:
         paper = dict(transitions=320000, cql_steps=1000000, seeds=3, epochs=10, eval_episodes=10, eval_steps=600)

@@ -326,7 +326,8 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
   results << "method,repr,latent,seed,metric,value\n";
   episodes << "method,repr,latent,seed,episode,users_seed,avg_served,peak_served,avg_csfub,normalised_return,"
               "ttf_one_achievable,ttf_one_steps,ttf_all_achievable,ttf_all_steps\n";
-  timings << "job,method,repr,latent,seed,train_s,encoder_fit_s,cql_s,cql_steps_per_s,eval_s\n";
+  // A resumed job's times cover the part run after the resume, which resumed_from_step names.
+  timings << "job,method,repr,latent,seed,train_s,encoder_fit_s,cql_s,cql_steps_per_s,eval_s,resumed_from_step\n";
   // Results in method order (the grid's order at seed 1), then seed.
   std::vector<std::string> methods;
   for (const auto& j : jobs)
@@ -355,7 +356,8 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
       const auto& r = e.at("run");
       const auto get = [&](const char* k) { return r.contains(k) ? num(r.at(k).get<double>()) : std::string("0"); };
       timings << j.id() << ',' << head << ',' << get("train_s") << ',' << get("encoder_fit_s") << ',' << get("cql_s")
-              << ',' << get("cql_steps_per_s") << ',' << get("eval_s") << '\n';
+              << ',' << get("cql_steps_per_s") << ',' << get("eval_s") << ','
+              << (r.contains("resumed_from_step") ? r.at("resumed_from_step").get<long long>() : 0LL) << '\n';
     }
   }
   write_file_atomic(out / "results.csv", results.str());

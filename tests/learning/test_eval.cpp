@@ -245,6 +245,7 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   // 2 seeds x (pca-4, 6 baselines) = 14 jobs.
   const std::string timings = read_file_bytes(dir / "one" / "timings.csv");
   EXPECT_EQ(std::count(timings.begin(), timings.end(), '\n'), 15) << timings;
+  EXPECT_EQ(timings.substr(0, timings.find('\n')).substr(timings.find("eval_s")), "eval_s,resumed_from_step");
 
   const CommandResult s1 = run_skyrelay(common + "--shard 1/2 --out " + (dir / "two").string());
   ASSERT_EQ(s1.exit_code, 0) << s1.output;
