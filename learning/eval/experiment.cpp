@@ -176,11 +176,19 @@ void prepare_dataset(const ExperimentProfile& p, const fs::path& out, Progress* 
   write_file_atomic(out / "data" / "dataset.json", j.dump(1) + "\n");
 }
 
-/// True when `dir` holds no file but its profile.toml (empty folders aside).
+/// True when `dir` holds no file but its profile.toml (empty folders aside). A symbolic
+/// link, anything but a plain file or folder, or a folder that cannot be read counts as
+/// work, so that a folder it cannot see into is never taken over.
 bool holds_no_work(const fs::path& dir) {
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (!e.is_directory() && e.path() != dir / "profile.toml") return false;
-  return true;
+  std::error_code ec;
+  fs::recursive_directory_iterator it(dir, ec), end;
+  for (; !ec && it != end; it.increment(ec)) {
+    const fs::file_status st = it->symlink_status(ec);
+    if (ec || fs::is_symlink(st)) return false;
+    if (fs::is_directory(st)) continue;
+    if (!fs::is_regular_file(st) || it->path() != dir / "profile.toml") return false;
+  }
+  return !ec;
 }
 
 }  // namespace
@@ -258,6 +266,7 @@ ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOpt
         run["cql_steps_per_s"] = ts.steps_per_s;
         run["encoder_fit_s"] = ts.encoder_fitted ? ts.fit.seconds : 0.0;
         run["cql_s"] = ts.cql_s;
+        run["resumed"] = ro.resume;  // a stopped training continued: its times cover the rest only
         run["resumed_from_step"] = ts.start_step;
         rl::LearnedPolicy policy(ro.run_dir);
         const auto t1 = Clock::now();
@@ -326,8 +335,9 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
   results << "method,repr,latent,seed,metric,value\n";
   episodes << "method,repr,latent,seed,episode,users_seed,avg_served,peak_served,avg_csfub,normalised_return,"
               "ttf_one_achievable,ttf_one_steps,ttf_all_achievable,ttf_all_steps\n";
-  // A resumed job's times cover the part run after the resume, which resumed_from_step names.
-  timings << "job,method,repr,latent,seed,train_s,encoder_fit_s,cql_s,cql_steps_per_s,eval_s,resumed_from_step\n";
+  // A resumed job (1 in `resumed`) is timed from the resume on, CQL from resumed_from_step.
+  timings << "job,method,repr,latent,seed,train_s,encoder_fit_s,cql_s,cql_steps_per_s,eval_s,resumed,"
+             "resumed_from_step\n";
   // Results in method order (the grid's order at seed 1), then seed.
   std::vector<std::string> methods;
   for (const auto& j : jobs)
@@ -357,6 +367,7 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
       const auto get = [&](const char* k) { return r.contains(k) ? num(r.at(k).get<double>()) : std::string("0"); };
       timings << j.id() << ',' << head << ',' << get("train_s") << ',' << get("encoder_fit_s") << ',' << get("cql_s")
               << ',' << get("cql_steps_per_s") << ',' << get("eval_s") << ','
+              << (r.contains("resumed") && r.at("resumed").get<bool>() ? 1 : 0) << ','
               << (r.contains("resumed_from_step") ? r.at("resumed_from_step").get<long long>() : 0LL) << '\n';
     }
   }

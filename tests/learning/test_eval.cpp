@@ -245,7 +245,7 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   // 2 seeds x (pca-4, 6 baselines) = 14 jobs.
   const std::string timings = read_file_bytes(dir / "one" / "timings.csv");
   EXPECT_EQ(std::count(timings.begin(), timings.end(), '\n'), 15) << timings;
-  EXPECT_EQ(timings.substr(0, timings.find('\n')).substr(timings.find("eval_s")), "eval_s,resumed_from_step");
+  EXPECT_EQ(timings.substr(0, timings.find('\n')).substr(timings.find("eval_s")), "eval_s,resumed,resumed_from_step");
 
   const CommandResult s1 = run_skyrelay(common + "--shard 1/2 --out " + (dir / "two").string());
   ASSERT_EQ(s1.exit_code, 0) << s1.output;
@@ -275,6 +275,13 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   const CommandResult stale = run_skyrelay(common + "--prepare --out " + (dir / "stale").string());
   ASSERT_EQ(stale.exit_code, 0) << stale.output;
   EXPECT_EQ(read_file_bytes(dir / "stale" / "profile.toml"), read_file_bytes(dir / "one" / "profile.toml"));
+  // A data folder behind a symbolic link may hold results: the folder is not taken over.
+  fs::create_directories(dir / "linked");
+  std::ofstream(dir / "linked" / "profile.toml") << "name = \"elsewhere\"\n";
+  fs::create_directory_symlink(dir / "one" / "data", dir / "linked" / "data");
+  const CommandResult linked = run_skyrelay(common + "--prepare --out " + (dir / "linked").string());
+  EXPECT_EQ(linked.exit_code, 2) << linked.output;
+  EXPECT_NE(linked.output.find("another experiment's profile and its results"), std::string::npos) << linked.output;
 
   // A report script that fails is a run failure (exit 3); bad --shard and evaluate
   // arguments are bad input.
