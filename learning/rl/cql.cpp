@@ -3,8 +3,9 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
-#include <sstream>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -15,24 +16,27 @@
 namespace skyrelay::rl {
 
 namespace {
-/// "<name> <value>: expected <what>" as InputError, the value printed as given.
+/// "<name> <value>: expected <what>" as InputError, the value in the shortest form that
+/// reads back as the same number.
 [[noreturn]] void bad_value(const char* name, double value, const char* what) {
-  std::ostringstream os;
-  os << name << ' ' << value << ": expected " << what;
-  throw InputError(os.str());
+  std::array<char, 32> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), value);
+  throw InputError(std::string(name) + ' ' + std::string(buf.data(), r.ptr) + ": expected " + what);
 }
 }  // namespace
 
 void validate_cql_config(const CqlConfig& c) {
-  // Names are the train command's flags where it has one, else the config.toml key.
-  if (c.batch_size <= 0) bad_value("--batch", c.batch_size, "a minibatch size > 0");
+  // Each is named by the train command's flag where it has one, and by its config.toml
+  // key (a resumed run reads them from there).
+  if (c.batch_size <= 0) bad_value("--batch (cql.batch_size)", c.batch_size, "a minibatch size > 0");
   if (!(c.gamma >= 0 && c.gamma <= 1)) bad_value("cql.gamma", c.gamma, "a number in [0, 1]");
-  if (!(std::isfinite(c.learning_rate) && c.learning_rate > 0)) bad_value("--lr", c.learning_rate, "a finite number > 0");
-  if (!(std::isfinite(c.alpha) && c.alpha >= 0)) bad_value("--alpha", c.alpha, "a finite number >= 0");
+  if (!(std::isfinite(c.learning_rate) && c.learning_rate > 0))
+    bad_value("--lr (cql.learning_rate)", c.learning_rate, "a finite number > 0");
+  if (!(std::isfinite(c.alpha) && c.alpha >= 0)) bad_value("--alpha (cql.alpha)", c.alpha, "a finite number >= 0");
   if (!(c.tau > 0 && c.tau <= 1)) bad_value("cql.tau", c.tau, "a number in (0, 1]");
   if (c.hidden_units <= 0) bad_value("cql.hidden_units", c.hidden_units, "a width > 0");
   if (c.hidden_layers < 0) bad_value("cql.hidden_layers", c.hidden_layers, "a number of layers >= 0");
-  if (c.td_loss != "huber" && c.td_loss != "mse") throw InputError("--td-loss '" + c.td_loss + "': expected huber or mse");
+  if (c.td_loss != "huber" && c.td_loss != "mse") throw InputError("--td-loss (cql.td_loss) '" + c.td_loss + "': expected huber or mse");
   if (!(std::isfinite(c.grad_clip_norm) && c.grad_clip_norm >= 0))
     bad_value("cql.grad_clip_norm", c.grad_clip_norm, "a finite number >= 0 (0: no clipping)");
 }

@@ -29,10 +29,11 @@ void validate_train_config(const TrainConfig& c) {
   if (c.seed < 0) throw InputError("--seed " + std::to_string(c.seed) + ": expected >= 0");
   if (c.steps <= 0) throw InputError("--steps " + std::to_string(c.steps) + ": expected a positive number of steps");
   if (c.log_interval_steps <= 0)
-    throw InputError("--log-interval " + std::to_string(c.log_interval_steps) + ": expected a positive number of steps");
-  if (c.checkpoint_interval_steps <= 0)
-    throw InputError("--checkpoint-interval " + std::to_string(c.checkpoint_interval_steps) +
+    throw InputError("--log-interval (log_interval_steps) " + std::to_string(c.log_interval_steps) +
                      ": expected a positive number of steps");
+  if (c.checkpoint_interval_steps <= 0)
+    throw InputError("--checkpoint-interval (checkpoint_interval_steps) " +
+                     std::to_string(c.checkpoint_interval_steps) + ": expected a positive number of steps");
 }
 
 std::string train_config_toml(const TrainConfig& c) { return config::to_toml(c, "skyrelay train: resolved config"); }
@@ -53,7 +54,11 @@ TrainConfig load_run_config(const fs::path& run_dir) {
   const std::string text = file_text(p);
   TrainConfig c;
   config::parse_toml(c, text, p.string());
-  validate_train_config(c);
+  try {
+    validate_train_config(c);
+  } catch (const InputError& e) {
+    throw InputError(p.string() + ": " + e.what());
+  }
   return c;
 }
 

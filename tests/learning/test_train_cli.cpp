@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
 #include <regex>
 #include <sstream>
 
@@ -61,6 +62,22 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
   EXPECT_EQ(c.steps, 300);
   EXPECT_EQ(c.encoder.repr, "pca");
   EXPECT_EQ(c.cql.alpha, 0.5);
+  // A bad value read back from a run's config.toml names the file, the key and the value.
+  fs::create_directories(dir / "edited");
+  {
+    std::string text = read_file_bytes(dir / "full" / "config.toml");
+    const auto at = text.find("alpha = ");
+    ASSERT_NE(at, std::string::npos) << text;
+    text.replace(at, text.find('\n', at) - at, "alpha = -1.0000001");
+    std::ofstream(dir / "edited" / "config.toml") << text;
+  }
+  try {
+    (void)rl::load_run_config(dir / "edited");
+    ADD_FAILURE() << "a negative alpha was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("config.toml: --alpha (cql.alpha) -1.0000001: expected"), std::string::npos)
+        << e.what();
+  }
 
   // The run as a Policy.
   rl::LearnedPolicy policy(dir / "full");
@@ -222,9 +239,9 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"TrainLatentNotPositive", common + "--repr pca --latent 0 --out " + (dir / "x").string(),
        "--latent 0: expected a positive latent dimension"},
       {"TrainAlphaNaN", common + "--repr pca --latent 4 --alpha nan --out " + (dir / "x").string(),
-       "--alpha nan: expected a finite number >= 0"},
+       "--alpha \\(cql\\.alpha\\) nan: expected a finite number >= 0"},
       {"TrainLogIntervalZero", common + "--repr pca --latent 4 --log-interval 0 --out " + (dir / "x").string(),
-       "--log-interval 0: expected a positive number of steps"},
+       "--log-interval \\(log_interval_steps\\) 0: expected a positive number of steps"},
       {"TrainCheckpointTruncated", "train --resume " + (dir / "trunc").string(),
        "cql\\.ckpt: checkpoint is truncated or padded"},
       {"TrainDatasetWrongVersion", "train --data " + (dir / "v99.h5").string() + " --repr pca --steps 5 --out " + (dir / "x").string(),
