@@ -141,7 +141,16 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   const double attribution_scale = 0.4;
   const std::vector<std::string> attribution = attribution_lines(terrain);
   const int attribution_h = figure::attribution_height_px(attribution, page_w - 2 * pad, attribution_scale);
-  cv::Mat page(title_h + map.rows + legend_h + attribution_h + pad, page_w, CV_8UC3, kPaper);
+  // Colour bar beside the map, at least 120 px tall, with a pointed cap on each end where
+  // the raster's values go beyond the scale (drawn in its end colours).
+  const ColourScaleClipping clip = colour_scale_clipping(raster, options);
+  const int cap_h = 14;
+  const int bx = pad + map.cols + 28, by = title_h + 24 + (clip.above ? cap_h : 0);
+  const int bh = std::max(120, map.rows - 60 - (clip.above ? cap_h : 0) - (clip.below ? cap_h : 0)), bw = 24;
+  // The map area holds the bar where the map is shorter than it (a long, thin raster).
+  const int map_area_h = std::max(map.rows, by + bh + (clip.below ? cap_h : 0) + 8 - title_h);
+  const int ly = title_h + map_area_h + 24;  // legend line
+  cv::Mat page(title_h + map_area_h + legend_h + attribution_h + pad, page_w, CV_8UC3, kPaper);
   map.copyTo(page(cv::Rect(pad, title_h, map.cols, map.rows)));
   cv::rectangle(page, cv::Rect(pad - 1, title_h - 1, map.cols + 2, map.rows + 2), kInk, 1);
 
@@ -160,11 +169,6 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   text(page, link.str(), cv::Point(pad, 64), 0.45, kInk, 1);
 
   // Colour bar, top = rssi_max.
-  // Values beyond the scale take its end colours: a pointed cap on that end says so.
-  const ColourScaleClipping clip = colour_scale_clipping(raster, options);
-  const int cap_h = 14;
-  const int bx = pad + map.cols + 28, by = title_h + 24 + (clip.above ? cap_h : 0);
-  const int bh = std::max(120, map.rows - 60 - cap_h), bw = 24;
   for (int y = 0; y < bh; ++y) {
     const int level = static_cast<int>(std::lround(255.0 * (1.0 - static_cast<double>(y) / (bh - 1))));
     cv::line(page, cv::Point(bx, by + y), cv::Point(bx + bw - 1, by + y), cv::Scalar(colour_of(lut, level)), 1);
@@ -190,7 +194,6 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
     cv::line(page, cv::Point(bx - 6, y), cv::Point(bx + bw + 2, y), kPaper, 1);
   }
 
-  const int ly = title_h + map.rows + 24;
   cv::line(page, cv::Point(pad, ly - 5), cv::Point(pad + 30, ly - 5), cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
   cv::line(page, cv::Point(pad, ly - 5), cv::Point(pad + 30, ly - 5), kPaper, 1, cv::LINE_AA);
   int lx = pad + 38;
@@ -202,7 +205,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   lx += 20 + figure::text_width_px("transmitter", 0.5) + 28;
   text(page, "outside the radius: grey land, blue water", cv::Point(lx, ly), 0.5);
 
-  figure::draw_attribution(page, attribution, cv::Point(pad, title_h + map.rows + legend_h), page_w - 2 * pad,
+  figure::draw_attribution(page, attribution, cv::Point(pad, title_h + map_area_h + legend_h), page_w - 2 * pad,
                            attribution_scale);
   figure::write_png(page, path);
 }

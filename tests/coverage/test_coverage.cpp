@@ -277,6 +277,22 @@ TEST(CoveragePng, WritesADecodablePicture) {
   EXPECT_TRUE(colour_scale_clipping(cov, narrow).above);
   write_coverage_png(cov, t, narrow, dir / "narrow.png");
   EXPECT_TRUE(std::filesystem::exists(dir / "narrow.png"));
+  // A long, thin raster: the page grows to hold the colour bar (120 px and more) beside
+  // its short map.
+  {
+    TerrainStack thin = flat_stack(200, 10, 20.0F);
+    LosScene thin_scene(thin, LosOptions{.k_factor = kStandardK});
+    CoverageOptions to;
+    to.tx_itm = thin.grid.itm_from_cell(100, 5);
+    to.radius_m = 50'000.0;
+    const CoverageRaster thin_cov = compute_coverage(LinkEvaluator(thin_scene, {}), to);
+    write_coverage_png(thin_cov, thin, narrow, dir / "thin.png");
+    std::unique_ptr<GDALDataset, GdalCloser> td(
+        GDALDataset::Open((dir / "thin.png").c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+    ASSERT_TRUE(td);
+    EXPECT_LT(td->GetRasterXSize() / 200 * 10, 120);  // the map alone is shorter than the bar
+    EXPECT_GE(td->GetRasterYSize(), 74 + 24 + 14 + 120 + 14 + 34);
+  }
   CoverageFigureOptions bad;
   bad.rssi_min_dbm = -40.0;
   bad.rssi_max_dbm = -120.0;
