@@ -360,9 +360,16 @@ def main():
                  f"{dataset['seconds']:.0f} s.")
     L.append("")
     # Run times.
+    # Jobs whose training was stopped and resumed are timed from the resume on: the means
+    # leave them out where jobs of the same kind ran whole.
+    resumed = [t["job"] for t in timings if t.get("resumed", "0") == "1"]
     by = defaultdict(list)
     for t in timings:
         by[t["repr"] if t["repr"] != "baseline" else "baseline"].append(t)
+    for k, ts in by.items():
+        whole = [t for t in ts if t.get("resumed", "0") != "1"]
+        if whole:
+            by[k] = whole
     total_train = sum(float(t["train_s"]) for t in timings)
     total_eval = sum(float(t["eval_s"]) for t in timings)
     L.append("## Measured run times\n")
@@ -382,11 +389,11 @@ def main():
         L.append(f"| {k} | {n} | {tr:.1f} | {fit:.1f} | {sps:.0f} | {ev:.1f} |")
     L.append(f"\nTotal: training {total_train / 60:.1f} min, evaluation {total_eval / 60:.1f} min"
              + (f", dataset {dataset['seconds'] / 60:.1f} min." if dataset else "."))
-    resumed = [t["job"] for t in timings if int(t.get("resumed_from_step", "0") or 0) > 0]
     if resumed:
         L.append(f"\n{len(resumed)} job(s) resumed a stopped training ({', '.join(resumed[:4])}"
-                 + (", ..." if len(resumed) > 4 else "") + "): their times and CQL steps/s cover only the "
-                 "part after the resume (timings.csv, resumed_from_step).")
+                 + (", ..." if len(resumed) > 4 else "") + "): their times cover only the part after the "
+                 "resume (timings.csv, `resumed`), and the per-job means above leave them out where other "
+                 "jobs of their kind ran whole.")
     # Paper-profile cost from these rates.
     if profile.get("name") != "paper" and rates:
         paper = dict(transitions=320000, cql_steps=1000000, seeds=3, epochs=10, eval_episodes=10, eval_steps=600)
