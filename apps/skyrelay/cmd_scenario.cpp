@@ -4,7 +4,6 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -46,8 +45,7 @@ void add_show(CLI::App& parent) {
     }
     // The stack as the commands read it, so that the output works from any folder.
     Scenario shown = s;
-    if (s.terrain.stack != "auto")
-      shown.terrain.stack = std::filesystem::absolute(scenario_stack_file(s)).lexically_normal().string();
+    shown.terrain.stack = scenario_stack_anywhere(s);
     std::string text = scenario_to_toml(shown);
     // Optional keys have no default to print: name them, so that every key is listed.
     if (s.users.start_itm.empty())

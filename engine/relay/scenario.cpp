@@ -195,6 +195,14 @@ std::filesystem::path scenario_stack_file(const Scenario& s) {
   return path;
 }
 
+std::string scenario_stack_anywhere(const Scenario& s) {
+  if (s.terrain.stack == "auto" || std::filesystem::path(s.terrain.stack).is_absolute()) return s.terrain.stack;
+  const std::filesystem::path p = std::filesystem::absolute(scenario_stack_file(s));
+  std::error_code ec;
+  const std::filesystem::path resolved = std::filesystem::weakly_canonical(p, ec);
+  return (ec ? p : resolved).string();
+}
+
 std::string csfub_cache_key_text(const Scenario& s) { return config::key_text(s, "csfub-key-v3"); }
 
 GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {

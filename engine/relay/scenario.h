@@ -192,6 +192,10 @@ std::string scenario_to_toml(const Scenario& s);
 /// The terrain stack file a scenario names (terrain.stack other than "auto"): a relative
 /// path is taken from the scenario file's folder.
 std::filesystem::path scenario_stack_file(const Scenario& s);
+/// terrain.stack as a path that names the same file from any folder: "auto" and absolute
+/// paths unchanged, a relative one made absolute from the scenario file's folder with its
+/// symbolic links and "..", "." resolved as the file system does.
+std::string scenario_stack_anywhere(const Scenario& s);
 
 /// The region's cells on the terrain grid (cell size = terrain cell). Throws InputError
 /// if the region does not lie on the terrain's cell edges or leaves the terrain.

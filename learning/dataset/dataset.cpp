@@ -386,8 +386,7 @@ std::string dataset_config_toml(const Scenario& scenario, const DatasetConfig& c
   // A terrain stack given relative to the scenario file is stored as an absolute path, so
   // the file's config reopens the same world from anywhere (read_dataset_setup).
   Scenario s = scenario;
-  if (s.terrain.stack != "auto" && fs::path(s.terrain.stack).is_relative() && !s.source_file.empty())
-    s.terrain.stack = fs::absolute(s.source_file.parent_path() / s.terrain.stack).lexically_normal().string();
+  s.terrain.stack = scenario_stack_anywhere(s);
   std::ostringstream o;
   o << scenario_to_toml(s) << "\n[dataset]\ntransitions = " << c.transitions << "\nseed = " << c.seed
     << "\nepisode_steps = " << resolved_episode_steps(c, s) << "\ndeflate_level = " << c.deflate_level

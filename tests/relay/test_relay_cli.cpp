@@ -68,7 +68,7 @@ TEST(RelayCli, ShowPrintsTheStackAsReadAndNamesTheUnsetStarts) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // terrain.tif, relative to the scenario file, is printed as the path the commands read.
   const Scenario shown = parse_scenario(r.output, "show-output");
-  EXPECT_EQ(std::filesystem::path(shown.terrain.stack), std::filesystem::absolute(f.dir / "terrain.tif").lexically_normal()) << r.output;
+  EXPECT_EQ(std::filesystem::path(shown.terrain.stack), std::filesystem::weakly_canonical(f.dir / "terrain.tif")) << r.output;
   EXPECT_THAT(r.output, HasSubstr("# users.start_itm (unset"));
   EXPECT_THAT(r.output, HasSubstr("# uav.start_itm (unset"));
 }
