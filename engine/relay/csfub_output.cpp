@@ -263,6 +263,13 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   figure::draw_north_arrow(map, {14, 14}, 0.6);
 
   // ---- legend panel ------------------------------------------------------------------------
+  // The terrain's own CRS, for the coordinates and the footer.
+  const std::string crs_short = terrain.epsg == 2157 ? "ITM"
+                                : terrain.epsg > 0   ? "EPSG:" + std::to_string(terrain.epsg)
+                                                     : "(terrain CRS)";
+  const std::string crs_long = terrain.epsg == 2157 ? "ITM (EPSG:2157)"
+                               : terrain.epsg > 0   ? "EPSG:" + std::to_string(terrain.epsg)
+                                                    : "a CRS without an EPSG code";
   const int panel_w = 430;
   cv::Mat fig(std::max(map.rows, 640), map.cols + panel_w, CV_8UC3, kPaper);
   map.copyTo(fig(cv::Rect(0, 0, map.cols, map.rows)));
@@ -278,7 +285,7 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
        {x, y}, 0.6, kInk, 2);
   y += 28;
   if (r.candidate >= 0) {
-    text(fig, "p* = (" + fixed(r.p_star.e_m, 0) + ", " + fixed(r.p_star.n_m, 0) + ") ITM,", {x, y}, 0.5);
+    text(fig, "p* = (" + fixed(r.p_star.e_m, 0) + ", " + fixed(r.p_star.n_m, 0) + ") " + crs_short + ",", {x, y}, 0.5);
     y += 22;
     text(fig, "     " + fixed(r.p_star_agl_m, 0) + " m AGL", {x, y}, 0.5);
   } else {
@@ -355,10 +362,7 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   ensure_rows(y + 40 * kLandClassCount);  // more than the legend's rows need; cut below
   y = figure::draw_land_class_legend(fig, {x, y}, 0.5);
   y += 24;
-  const std::string crs = terrain.epsg == 2157 ? "ITM (EPSG:2157)"
-                          : terrain.epsg > 0   ? "EPSG:" + std::to_string(terrain.epsg)
-                                               : "CRS without an EPSG code";
-  text(fig, "Terrain: " + std::to_string(static_cast<int>(rg.cell_m)) + " m cells, " + crs, {x, y}, 0.45);
+  text(fig, "Terrain: " + std::to_string(static_cast<int>(rg.cell_m)) + " m cells, " + crs_long, {x, y}, 0.45);
   // Data attribution below.
   y += 8;
   const std::vector<std::string> attribution = attribution_lines(terrain);
