@@ -136,8 +136,8 @@ struct TightnessRun {
 };
 
 /// The study: episodes with user seeds first_seed.. (users only: the bound does not depend
-/// on the UAV), every `every_steps`-th sample from t = 0 up to T (the users' T + 1
-/// samples; an episode evaluates t < T), each step timed: exact mode, the
+/// on the UAV), every `every_steps`-th sample t = 0, K, 2K, ... <= T of the users' T + 1
+/// samples (an episode evaluates t < T), each step timed: exact mode, the
 /// dense set, the refinement (which starts from exact mode's N*; its time excludes it).
 TightnessRun run_tightness(const RelayWorld& world, const TightnessConfig& c, std::uint64_t first_seed, int episodes,
                            int every_steps, int steps = -1, Progress* progress = nullptr);

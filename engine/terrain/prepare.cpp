@@ -560,10 +560,14 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   md["SKYRELAY_LANDMASK_SHA256"] = mask_input->sha256;
   md["SKYRELAY_CLASS_TABLE_FILE"] = table_input->path.filename().string();
   md["SKYRELAY_CLASS_TABLE_SHA256"] = table_input->sha256;
+  // One line per source, however many of its files the stack reads, in first-seen order.
   std::vector<std::string> attributions;
-  for (const auto& in : plan.inputs)
-    if (const std::string a = attribution_of(in); !a.empty()) attributions.push_back(a);
-  for (const auto& a : o.attributions) attributions.push_back(a);
+  auto credit = [&](const std::string& a) {
+    if (!a.empty() && std::find(attributions.begin(), attributions.end(), a) == attributions.end())
+      attributions.push_back(a);
+  };
+  for (const auto& in : plan.inputs) credit(attribution_of(in));
+  for (const auto& a : o.attributions) credit(a);
   for (std::size_t k = 0; k < attributions.size(); ++k)
     md["SKYRELAY_ATTRIBUTION_" + std::to_string(k)] = attributions[k];
   md["SKYRELAY_LAND_FLOORED_AT_0_M"] = o.floor_land_at_sea_level ? "yes" : "no (--keep-negative-land)";

@@ -395,12 +395,14 @@ TEST(TerrainFusion, ShippedFilesAreCreditedByContentNotByName) {
   std::filesystem::copy_file(test::ireland_data_dir() / kDefaultLandmask, w.dir / "my_mask.tif");
   w.options.landmask = w.dir / "my_mask.tif";
   w.set_landcover([](int, int) { return 231.0; }, kDefaultLandcover);
+  w.options.attributions = {"My survey", "My survey"};  // one line per source
   const TerrainStack s = prepare_terrain(w.options);
   std::string all;
   for (const auto& [k, v] : s.metadata)
     if (k.rfind("SKYRELAY_ATTRIBUTION_", 0) == 0) all += v + "\n";
   EXPECT_NE(all.find("GSHHG 2.3.7"), std::string::npos) << all;
   EXPECT_EQ(all.find("Copernicus"), std::string::npos) << all;
+  EXPECT_EQ(all, "GSHHG 2.3.7 full resolution (Wessel & Smith; Debian gmt-gshhg-full), LGPL-3+\nMy survey\n");
 }
 
 }  // namespace
