@@ -125,8 +125,9 @@ TerrainInput resolve_input(const std::string& role, const fs::path& path) {
     if (role != "dem") throw InputError(path.string() + ": is a directory, expected a " + role + " file");
     Sha256 h;
     for (const auto& f : tile_files(path)) {
+      in.tile_sha256.push_back(sha256_file_hex(f));
       h.update(f.filename().string()).update(std::string_view("\0", 1));
-      h.update(sha256_file_hex(f)).update("\n");
+      h.update(in.tile_sha256.back()).update("\n");
     }
     in.sha256 = h.hex();
   } else {
@@ -260,9 +261,11 @@ std::vector<float> warp_to_grid(GDALDataset& src, const std::string& name, const
   return gdal::read_band_f32(*dst, 1, name);
 }
 
+/// The attribution of a shipped file the input is, or holds as a tile ("" if none).
 std::string attribution_of(const TerrainInput& in) {
   for (const auto& k : kKnownSources)
-    if (in.sha256 == k.sha256) return k.attribution;
+    if (in.sha256 == k.sha256 || std::find(in.tile_sha256.begin(), in.tile_sha256.end(), k.sha256) != in.tile_sha256.end())
+      return k.attribution;
   for (const auto& k : kKnownSources)
     if (in.path.filename() == k.file)
       spdlog::warn("terrain: {} has a shipped file's name but other content, so its source is not known; credit it "

@@ -87,6 +87,7 @@ struct TerrainInput {
   std::string role;             ///< "dem", "landcover", "landmask" or "class_table"
   std::filesystem::path path;   ///< as resolved
   std::string sha256;           ///< of the file, or of the sorted tile list for a directory
+  std::vector<std::string> tile_sha256;  ///< each tile's own, for a directory (sorted by name)
 };
 
 /// Inputs, grid and cache key of one prepare run, resolved without reading pixels.

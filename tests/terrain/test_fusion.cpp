@@ -403,6 +403,14 @@ TEST(TerrainFusion, ShippedFilesAreCreditedByContentNotByName) {
   EXPECT_NE(all.find("GSHHG 2.3.7"), std::string::npos) << all;
   EXPECT_EQ(all.find("Copernicus"), std::string::npos) << all;
   EXPECT_EQ(all, "GSHHG 2.3.7 full resolution (Wessel & Smith; Debian gmt-gshhg-full), LGPL-3+\nMy survey\n");
+
+  // A shipped DEM as a tile of a --dem folder is credited too.
+  std::filesystem::create_directory(w.dir / "tiles");
+  std::filesystem::copy_file(test::ireland_data_dir() / kDefaultGebcoDem, w.dir / "tiles" / "t1.tif");
+  w.options.dems = {w.dir / "tiles"};
+  w.options.attributions.clear();
+  const TerrainStack tiled = prepare_terrain(w.options);
+  EXPECT_EQ(tiled.metadata.at("SKYRELAY_ATTRIBUTION_0"), "GEBCO_2014 Grid, version 20150318, www.gebco.net");
 }
 
 }  // namespace
