@@ -42,10 +42,17 @@ if [[ "${SKYRELAY_CI_TSAN:-1}" == "1" ]]; then
   cmake --build build-tsan --parallel "$jobs" --target skyrelay_tsan_canary skyrelay_core_tests \
     skyrelay_raycast_tests skyrelay_coverage_tests skyrelay_relay_tests skyrelay_cli_tests
   stage "TSan canary (must report a race, flat and nested)"
+  # A process that TSan did not stop in its five rounds is run again, twice at most
+  # (tests/tsan/race_canary.cpp says which order of the writes TSan can miss).
   for mode in flat nested; do
-    if "${norandom[@]}" build-tsan/tests/skyrelay_tsan_canary "$mode" >"build-tsan/canary-$mode.log" 2>&1; then
-      cat "build-tsan/canary-$mode.log"; echo "ci: TSan missed the $mode canary's race"; exit 1
-    fi
+    reported=0
+    for attempt in 1 2 3; do
+      if ! "${norandom[@]}" build-tsan/tests/skyrelay_tsan_canary "$mode" >"build-tsan/canary-$mode.log" 2>&1; then
+        reported=1; break
+      fi
+      cat "build-tsan/canary-$mode.log"; echo "ci: attempt $attempt: TSan did not report the $mode canary's race"
+    done
+    if [[ $reported == 0 ]]; then echo "ci: TSan missed the $mode canary's race in 3 processes"; exit 1; fi
     if ! grep -q "SUMMARY: ThreadSanitizer: data race .*race_canary.cpp" "build-tsan/canary-$mode.log"; then
       cat "build-tsan/canary-$mode.log"; echo "ci: the $mode canary failed without the expected TSan report"; exit 1
     fi

@@ -33,35 +33,44 @@ bool wait_for(const std::atomic<int>& flag, int value) {
 int main(int argc, char** argv) {
   const bool nested = argc > 1 && std::strcmp(argv[1], "nested") == 0;
   oneapi::tbb::global_control two(oneapi::tbb::global_control::max_allowed_parallelism, 2);
-  // Both tasks wait for each other to start, so they run on two threads. In nested mode
-  // task 1 writes first; task 0 waits for that (relaxed: no order), runs a one-task loop
-  // of its own (on its own thread), then writes. Only that inner loop's edges lie between
-  // the two writes, and they must not order them.
-  // A round whose tasks did not overlap (a wait timed out, or both ran on one thread)
-  // holds no race to find, so it is run again, at most five times; TSan stops the
-  // process at the first report (halt_on_error).
+  const std::thread::id caller = std::this_thread::get_id();
+  // Both tasks wait for each other to start, so they run on two threads. Then the writes
+  // take turns, ordered by relaxed flags (which order nothing for TSan): the task on the
+  // calling thread writes, the other task writes, the calling thread's task writes again.
+  // TSan misses a race whose first access is a TBB worker's and whose second is the
+  // calling thread's in about one run of five, even on plain tbb::parallel_for without
+  // suppressions; with turns, every round holds the order it reports and the other.
+  // In nested mode the other task runs a one-task loop of its own (on its own thread)
+  // before its write: only that inner loop's edges lie between the writes, and they
+  // must not order them.
+  // TSan stops the process at the first report (halt_on_error), so a later round runs
+  // only while none has been reported: up to five rounds. A round whose tasks did not
+  // overlap (a wait timed out, or both ran on one thread) holds no race to find.
   for (int round = 1; round <= 5; ++round) {
-    std::atomic<int> started{0}, done{0};
+    std::atomic<int> started{0}, turn{0};
     std::atomic<bool> overlapped{true};
     std::thread::id ids[2];
     skyrelay::parallel::for_each_index(0, 2, [&](int i) {
       ids[i] = std::this_thread::get_id();
       started.fetch_add(1, std::memory_order_relaxed);
       if (!wait_for(started, 2)) overlapped = false;
-      if (nested && i == 0) {
-        if (!wait_for(done, 1)) overlapped = false;
-        long inner = 0;
-        skyrelay::parallel::for_each_index(0, 1, [&](int k) { inner = k + 1; });
-        racy_total += inner;
+      if (ids[i] == caller) {
+        racy_total += 1;
+        turn.store(1, std::memory_order_relaxed);
+        if (!wait_for(turn, 2)) overlapped = false;
+        racy_total += 1;
         return;
       }
-      racy_total += i + 1;
-      done.store(1, std::memory_order_relaxed);
+      if (!wait_for(turn, 1)) overlapped = false;
+      long inner = 1;
+      if (nested) skyrelay::parallel::for_each_index(0, 1, [&](int k) { inner = k + 1; });
+      racy_total += inner;
+      turn.store(2, std::memory_order_relaxed);
     });
     const bool two_threads = overlapped && ids[0] != ids[1];
     std::printf("%s, round %d: total %ld, tasks %s\n", nested ? "nested" : "flat", round, racy_total,
                 two_threads ? "overlapped on two threads" : "did not overlap (machine too loaded?)");
-    if (two_threads) break;
+    std::fflush(stdout);
   }
   return 0;
 }
