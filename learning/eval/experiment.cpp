@@ -205,13 +205,15 @@ ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOpt
   if (ec) throw InputError(o.out.string() + ": cannot create the experiment folder (" + ec.message() + ")");
   const std::string text = profile_toml(p);
   const fs::path prof = o.out / "profile.toml";
-  if (!fs::exists(prof) || (read_text(prof) != text && holds_no_work(o.out))) {
-    // A run that stopped before its first output (a bad scenario, say) leaves only its
-    // profile: the next run may start over with another one.
+  if (!fs::exists(prof)) {
     write_file_atomic(prof, text);
   } else if (read_text(prof) != text) {
-    throw InputError(prof.string() + ": the folder holds another experiment's profile and its results; choose "
-                     "another --out");
+    // A run that stopped before its first output (a bad scenario, say) leaves only its
+    // profile: the next run may start over with another one.
+    if (!holds_no_work(o.out))
+      throw InputError(prof.string() + ": the folder holds another experiment's profile and its results; choose "
+                       "another --out");
+    write_file_atomic(prof, text);
   }
   prepare_dataset(p, o.out, progress, notify);
   ExperimentSummary sum;
