@@ -313,6 +313,50 @@ def fig_ablation(s, path):
     save_fig(fig, path)
 
 
+def run_times(timings, dataset):
+    """The "Measured run times" section of REPORT.md from timings.csv rows: its lines, and
+    the per-kind means (encoder fit s, CQL steps/s, eval s, jobs averaged) that the paper
+    profile's cost is extrapolated from."""
+    L = []
+    # Jobs whose training was stopped and resumed are timed from the resume on: the means
+    # leave them out where jobs of the same kind ran whole.
+    resumed = [t["job"] for t in timings if t.get("resumed", "0") == "1"]
+    by = defaultdict(list)
+    for t in timings:
+        by[t["repr"] if t["repr"] != "baseline" else "baseline"].append(t)
+    jobs_of = {k: len(ts) for k, ts in by.items()}  # every job of the kind, resumed or not
+    for k, ts in by.items():
+        whole = [t for t in ts if t.get("resumed", "0") != "1"]
+        if whole:
+            by[k] = whole
+    total_train = sum(float(t["train_s"]) for t in timings)
+    total_eval = sum(float(t["eval_s"]) for t in timings)
+    L.append("## Measured run times\n")
+    L.append("| kind | jobs | train s / job | of it encoder fit s | CQL steps/s | eval s / job |")
+    L.append("|---|---|---|---|---|---|")
+    rates = {}
+    for k in ("raw", "pca", "ae", "vae", "baseline"):
+        ts = by.get(k)
+        if not ts:
+            continue
+        n = len(ts)
+        tr = sum(float(t["train_s"]) for t in ts) / n
+        fit = sum(float(t["encoder_fit_s"]) for t in ts) / n
+        sps = sum(float(t["cql_steps_per_s"]) for t in ts) / n
+        ev = sum(float(t["eval_s"]) for t in ts) / n
+        rates[k] = (fit, sps, ev, n)
+        jobs = str(n) if n == jobs_of[k] else f"{jobs_of[k]} ({n} timed whole)"
+        L.append(f"| {k} | {jobs} | {tr:.1f} | {fit:.1f} | {sps:.0f} | {ev:.1f} |")
+    L.append(f"\nTotal: training {total_train / 60:.1f} min, evaluation {total_eval / 60:.1f} min"
+             + (f", dataset {dataset['seconds'] / 60:.1f} min." if dataset else "."))
+    if resumed:
+        L.append(f"\n{len(resumed)} job(s) resumed a stopped training ({', '.join(resumed[:4])}"
+                 + (", ..." if len(resumed) > 4 else "") + "): their times cover only the part after the "
+                 "resume (timings.csv, `resumed`), and the per-job means above leave them out where other "
+                 "jobs of their kind ran whole.")
+    return L, rates
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dir", required=True, help="experiment folder")
@@ -360,40 +404,8 @@ def main():
                  f"{dataset['seconds']:.0f} s.")
     L.append("")
     # Run times.
-    # Jobs whose training was stopped and resumed are timed from the resume on: the means
-    # leave them out where jobs of the same kind ran whole.
-    resumed = [t["job"] for t in timings if t.get("resumed", "0") == "1"]
-    by = defaultdict(list)
-    for t in timings:
-        by[t["repr"] if t["repr"] != "baseline" else "baseline"].append(t)
-    for k, ts in by.items():
-        whole = [t for t in ts if t.get("resumed", "0") != "1"]
-        if whole:
-            by[k] = whole
-    total_train = sum(float(t["train_s"]) for t in timings)
-    total_eval = sum(float(t["eval_s"]) for t in timings)
-    L.append("## Measured run times\n")
-    L.append("| kind | jobs | train s / job | of it encoder fit s | CQL steps/s | eval s / job |")
-    L.append("|---|---|---|---|---|---|")
-    rates = {}
-    for k in ("raw", "pca", "ae", "vae", "baseline"):
-        ts = by.get(k)
-        if not ts:
-            continue
-        n = len(ts)
-        tr = sum(float(t["train_s"]) for t in ts) / n
-        fit = sum(float(t["encoder_fit_s"]) for t in ts) / n
-        sps = sum(float(t["cql_steps_per_s"]) for t in ts) / n
-        ev = sum(float(t["eval_s"]) for t in ts) / n
-        rates[k] = (fit, sps, ev, n)
-        L.append(f"| {k} | {n} | {tr:.1f} | {fit:.1f} | {sps:.0f} | {ev:.1f} |")
-    L.append(f"\nTotal: training {total_train / 60:.1f} min, evaluation {total_eval / 60:.1f} min"
-             + (f", dataset {dataset['seconds'] / 60:.1f} min." if dataset else "."))
-    if resumed:
-        L.append(f"\n{len(resumed)} job(s) resumed a stopped training ({', '.join(resumed[:4])}"
-                 + (", ..." if len(resumed) > 4 else "") + "): their times cover only the part after the "
-                 "resume (timings.csv, `resumed`), and the per-job means above leave them out where other "
-                 "jobs of their kind ran whole.")
+    lines, rates = run_times(timings, dataset)
+    L += lines
     # Paper-profile cost from these rates.
     if profile.get("name") != "paper" and rates:
         paper = dict(transitions=320000, cql_steps=1000000, seeds=3, epochs=10, eval_episodes=10, eval_steps=600)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""The claims rules of experiment_report.py on hand-made summaries (docs/evaluation.md).
+"""The claims rules of experiment_report.py on hand-made summaries (docs/evaluation.md),
+and its run-times table on hand-made timings.
 
 Time to feasibility is a mean over reached episodes only: a method that rarely reaches
 feasible service, measured on few seeds, must not be judged faster for it.
@@ -55,7 +56,29 @@ for what, raw, pca_ae, vae, claim, want in CASES:
     got = verdict(summary({"raw": raw, "pca-64": pca_ae, "ae-64": pca_ae, "vae-64": vae}), claim)
     if got != want:
         failures.append(f"{claim}, {what}: got '{got}', expected '{want}'")
+
+
+def timing(job, repr_, train_s, resumed):
+    return {"job": job, "repr": repr_, "train_s": str(train_s), "encoder_fit_s": "1", "cql_steps_per_s": "100",
+            "eval_s": "2", "resumed": "1" if resumed else "0"}
+
+
+# Three VAE jobs, one resumed: the table counts all three, averages the two whole ones.
+# A kind whose only job was resumed is averaged over it.
+lines, rates = er.run_times([timing("vae-64-s0", "vae", 10, False), timing("vae-64-s1", "vae", 20, False),
+                             timing("vae-64-s2", "vae", 3, True), timing("raw-s0", "raw", 4, True)], None)
+rows = {line.split(" | ")[0].lstrip("| "): line for line in lines if line.startswith("| ") and "---" not in line}
+TIMING_CASES = [
+    ("vae row", rows.get("vae", "").startswith("| vae | 3 (2 timed whole) | 15.0 |")),
+    ("raw row", rows.get("raw", "").startswith("| raw | 1 | 4.0 |")),
+    ("vae rate over 2 jobs", rates["vae"][3] == 2),
+    ("resumed jobs named", any("2 job(s) resumed" in line and "vae-64-s2" in line for line in lines)),
+]
+for what, ok in TIMING_CASES:
+    if not ok:
+        failures.append(f"run times: {what}: {lines}")
+
 for f in failures:
     print("FAIL", f)
-print(f"{len(failures)} failure(s) in {len(CASES)} cases")
+print(f"{len(failures)} failure(s) in {len(CASES) + len(TIMING_CASES)} cases")
 sys.exit(1 if failures else 0)
