@@ -132,8 +132,7 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   halo_text(map, "TX", tx_px + cv::Point(14, -10), 0.55);
 
   // ---- scale bar and grid north ---------------------------------------------------------
-  figure::draw_scale_bar(map, g.cell_m / s, figure::Corner::kBottomLeft, 8, 0.5);
-  figure::draw_north_arrow(map, {14, 14}, 0.6);
+  figure::draw_scale_bar_and_north_arrow(map, g.cell_m / s, figure::Corner::kBottomLeft, 10, 0.5, 0.6);
 
   // ---- page: title, map, colour bar, legend ----------------------------------------------
   const int title_h = 74, legend_h = 34, bar_w = 150, pad = 12;

@@ -129,15 +129,61 @@ cv::Rect draw_scale_bar(cv::Mat& map, double m_per_px, Corner corner, int inset_
   return box;
 }
 
+namespace {
+/// Where draw_north_arrow puts its parts, relative to its box's top-left corner; the box
+/// holds the arrow, its head and the "N" with their paper halos.
+struct NorthArrowLayout {
+  cv::Size size;
+  cv::Point tip, base, n_origin;
+  int thick = 0;
+};
+NorthArrowLayout north_arrow_layout(double scale) {
+  NorthArrowLayout l;
+  const int len = px(60 * scale);
+  l.thick = std::max(2, px(3 * scale));
+  const int halo = l.thick + 4;
+  constexpr double kTip = 0.35;  // arrowhead length over the arrow's
+  const int head = static_cast<int>(std::ceil(kTip * len * std::sqrt(0.5))) + halo / 2 + 1;  // head half-width
+  int n_base = 0;
+  const cv::Size n = cv::getTextSize("N", kFont, scale, 2 + std::max(2, px(5 * scale)), &n_base);  // with halo
+  const int w = std::max(n.width + 2, 2 * head + 1);
+  l.tip = {w / 2, halo / 2 + 1};
+  l.base = {w / 2, l.tip.y + len};
+  l.n_origin = {(w - n.width) / 2 + 1, std::max(l.base.y + halo / 2 + 1, l.base.y + px(30 * scale) - n.height / 2) + n.height};
+  l.size = {w, l.n_origin.y + n_base + 1};
+  return l;
+}
+}  // namespace
+
+cv::Size north_arrow_size(double scale) { return north_arrow_layout(scale).size; }
+
 cv::Rect draw_north_arrow(cv::Mat& map, cv::Point top_left, double scale) {
-  const int n_w = text_width_px("N", scale, 2), len = px(60 * scale);
-  const cv::Point tip(top_left.x + n_w / 2 + 2, top_left.y), base(tip.x, tip.y + len);
-  const int thick = std::max(2, px(3 * scale));
-  cv::arrowedLine(map, base, tip, kPaper, thick + 4, cv::LINE_AA, 0, 0.35);
-  cv::arrowedLine(map, base, tip, cv::Scalar(20, 20, 20), thick, cv::LINE_AA, 0, 0.35);
-  const int n_y = base.y + px(30 * scale);
-  halo_text(map, "N", {top_left.x + 2, n_y}, scale, cv::Scalar(20, 20, 20), 2);
-  return {top_left.x, top_left.y, n_w + 4, n_y - top_left.y + px(4 * scale)};
+  const NorthArrowLayout l = north_arrow_layout(scale);
+  const cv::Point tip = top_left + l.tip, base = top_left + l.base;
+  cv::arrowedLine(map, base, tip, kPaper, l.thick + 4, cv::LINE_AA, 0, 0.35);
+  cv::arrowedLine(map, base, tip, cv::Scalar(20, 20, 20), l.thick, cv::LINE_AA, 0, 0.35);
+  halo_text(map, "N", top_left + l.n_origin, scale, cv::Scalar(20, 20, 20), 2);
+  return {top_left, l.size};
+}
+
+MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corner corner, int inset_px,
+                                            double bar_scale, double arrow_scale) {
+  MapFurniture out;
+  out.scale_bar = draw_scale_bar(map, m_per_px, corner, inset_px, bar_scale);
+  const cv::Size a = north_arrow_size(arrow_scale);
+  const cv::Rect& bar = out.scale_bar;
+  const int gap = inset_px;
+  const cv::Point beside = corner == Corner::kBottomLeft ? cv::Point(bar.x + bar.width + gap, bar.y + bar.height - a.height)
+                                                         : cv::Point(bar.x - gap - a.width, bar.y + bar.height - a.height);
+  const cv::Rect whole(0, 0, map.cols, map.rows);
+  for (const cv::Point tl : {cv::Point(inset_px, inset_px), cv::Point(map.cols - inset_px - a.width, inset_px), beside}) {
+    const cv::Rect box(tl, a);
+    if ((box & whole) == box && (box & bar).empty()) {
+      out.north_arrow = draw_north_arrow(map, tl, arrow_scale);
+      break;
+    }
+  }
+  return out;
 }
 
 cv::Vec3b land_class_bgr(LandClass c) {

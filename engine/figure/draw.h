@@ -73,6 +73,23 @@ cv::Rect draw_scale_bar(cv::Mat& map, double m_per_px, Corner corner, int inset_
 /// scale). Returns the box.
 cv::Rect draw_north_arrow(cv::Mat& map, cv::Point top_left, double scale);
 
+/// Size of draw_north_arrow's box at `scale`.
+cv::Size north_arrow_size(double scale);
+
+/// The boxes of draw_scale_bar_and_north_arrow; `north_arrow` is empty where it was left out.
+struct MapFurniture {
+  cv::Rect scale_bar;
+  cv::Rect north_arrow;
+};
+
+/// Draws the scale bar (draw_scale_bar, `bar_scale`) and grid north (draw_north_arrow,
+/// `arrow_scale`) clear of each other, both `inset_px` from the map's edges. The arrow goes
+/// in the top-left corner, else the top-right one, else beside the bar (towards the map's
+/// middle); a map too small for any of these places, inside it and clear of the bar, gets
+/// no arrow.
+MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corner corner, int inset_px,
+                                            double bar_scale, double arrow_scale);
+
 /// Display colour (BGR) of a land-cover class; magenta for a code outside LandClass.
 cv::Vec3b land_class_bgr(LandClass c);
 

@@ -258,9 +258,8 @@ void write_csfub_png(const CsfubEpisode& ep, const RelayWorld& world, const User
   draw_triangle(map, ipx(world.bs().e_m, world.bs().n_m), std::max(9, ppc), cv::Scalar(40, 40, 40));
   if (r.candidate >= 0) draw_star(map, ipx(r.p_star.e_m, r.p_star.n_m), std::max(11, ppc + 2), kPStar);
 
-  // Scale bar in the lower-right corner, grid north in the upper-left.
-  figure::draw_scale_bar(map, rg.cell_m / ppc, figure::Corner::kBottomRight, 12, 0.5);
-  figure::draw_north_arrow(map, {14, 14}, 0.6);
+  // Scale bar in the lower-right corner, grid north in the upper-left where it fits.
+  figure::draw_scale_bar_and_north_arrow(map, rg.cell_m / ppc, figure::Corner::kBottomRight, 12, 0.5, 0.6);
 
   // ---- legend panel ------------------------------------------------------------------------
   // The terrain's own CRS, for the coordinates and the footer.

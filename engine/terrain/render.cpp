@@ -31,8 +31,8 @@ cv::Mat terrain_figure_bgr(const TerrainStack& s, const TerrainFigureOptions& o)
 
   // On the map: scale bar (metres per figure pixel) and grid north.
   cv::Mat on_map = fig(cv::Rect(0, 0, map.cols, map.rows));
-  figure::draw_scale_bar(on_map, s.grid.cell_m / k, figure::Corner::kBottomLeft, margin, 0.8 * fs);
-  figure::draw_north_arrow(on_map, {margin, margin}, 0.9 * fs);
+  figure::draw_scale_bar_and_north_arrow(on_map, s.grid.cell_m / k, figure::Corner::kBottomLeft, margin, 0.8 * fs,
+                                         0.9 * fs);
 
   // Panel.
   const int px = map.cols + margin;

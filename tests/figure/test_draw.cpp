@@ -24,6 +24,15 @@ int inked_pixels(const cv::Mat& image, const cv::Rect& r) {
   return n;
 }
 
+/// Pixels of `image` inside `r` that differ from `background`.
+int changed_pixels(const cv::Mat& image, const cv::Vec3b& background, const cv::Rect& r) {
+  int n = 0;
+  const cv::Mat roi = image(r & cv::Rect(0, 0, image.cols, image.rows));
+  for (int y = 0; y < roi.rows; ++y)
+    for (int x = 0; x < roi.cols; ++x) n += roi.at<cv::Vec3b>(y, x) != background;
+  return n;
+}
+
 std::vector<std::string> words_of(const std::string& s) {
   std::istringstream in(s);
   std::vector<std::string> out;
@@ -153,6 +162,40 @@ TEST(FigureBlocks, ScaleBarNorthArrowAndLegendStayInTheirBoxes) {
   EXPECT_EQ(page.at<cv::Vec3b>(15, 15), land_class_bgr(LandClass::kWater));  // first swatch
   EXPECT_EQ(inked_pixels(page, {0, below, 400, 400 - below}), 0);
   EXPECT_THROW(draw_land_class_legend(page, {10, 10}, 0.6, std::vector<double>{1.0}), RunError);
+}
+
+TEST(FigureBlocks, NorthArrowStaysClearOfTheScaleBarOnThinMaps) {
+  // Tall enough: the arrow keeps the top-left corner.
+  cv::Mat tall(400, 400, CV_8UC3, cv::Scalar(0, 120, 0));
+  MapFurniture f = draw_scale_bar_and_north_arrow(tall, 25.0, Corner::kBottomLeft, 10, 0.5, 0.6);
+  EXPECT_EQ(f.north_arrow.tl(), cv::Point(10, 10));
+  EXPECT_EQ(f.north_arrow.size(), north_arrow_size(0.6));
+  // A thin strip (about 60 px tall): the arrow moves beside the bar, inside the map.
+  const cv::Size a = north_arrow_size(0.6);
+  const cv::Vec3b grey(128, 128, 128);  // neither ink nor paper: the halos count as drawn
+  for (const Corner c : {Corner::kBottomLeft, Corner::kBottomRight}) {
+    cv::Mat thin(a.height + 24, 900, CV_8UC3, grey);
+    f = draw_scale_bar_and_north_arrow(thin, 25.0, c, 10, 0.5, 0.6);
+    ASSERT_FALSE(f.north_arrow.empty());
+    EXPECT_TRUE((f.north_arrow & f.scale_bar).empty());
+    EXPECT_EQ(f.north_arrow & cv::Rect(0, 0, thin.cols, thin.rows), f.north_arrow);
+    const int arrow_px = changed_pixels(thin, grey, f.north_arrow), bar_px = changed_pixels(thin, grey, f.scale_bar);
+    const cv::Mat arrow = thin(f.north_arrow);
+    int dark = 0;
+    for (auto it = arrow.begin<cv::Vec3b>(); it != arrow.end<cv::Vec3b>(); ++it) dark += (*it)[0] < 60;
+    EXPECT_GT(dark, 30) << "the arrow and its N are drawn";
+    EXPECT_EQ(changed_pixels(thin, grey, {0, 0, thin.cols, thin.rows}), arrow_px + bar_px);  // each within its box
+  }
+  for (const double scale : {0.3, 0.6, 0.9, 1.5}) {  // the box holds every pixel the arrow changes
+    cv::Mat m(400, 400, CV_8UC3, grey);
+    const cv::Rect box = draw_north_arrow(m, {50, 50}, scale);
+    EXPECT_EQ(changed_pixels(m, grey, box), changed_pixels(m, grey, {0, 0, 400, 400})) << scale;
+  }
+  // Too small for both: the bar alone.
+  cv::Mat tiny(a.height, 3 * a.width, CV_8UC3, cv::Scalar(0, 120, 0));
+  f = draw_scale_bar_and_north_arrow(tiny, 25.0, Corner::kBottomLeft, 2, 0.5, 0.6);
+  EXPECT_TRUE(f.north_arrow.empty());
+  EXPECT_FALSE(f.scale_bar.empty());
 }
 
 TEST(FigurePng, WritesAtomicallyAndLeavesNothingInABadFolder) {
