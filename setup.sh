@@ -18,7 +18,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
   # engine
   libembree-dev libtbb-dev
-  libgdal-dev gdal-bin python3-gdal
+  libgdal-dev gdal-bin python3-gdal libproj-dev
   libcgal-dev libgmp-dev libmpfr-dev
   # MPI (`mpirun -np N skyrelay coverage batch | csfub precompute`)
   libopenmpi-dev openmpi-bin

@@ -30,7 +30,7 @@ struct InfoCommandOptions {
   std::string file;  ///< dataset to summarise
 };
 
-void add_info(CLI::App& parent) {
+void add_dataset_info(CLI::App& parent) {
   auto o = std::make_shared<InfoCommandOptions>();
   CLI::App* cmd = parent.add_subcommand(
       "info", "Summarise a dataset: sizes, policy mix, reward and served statistics, the CS-FUB breakdown, and the "
@@ -66,7 +66,7 @@ void add_dataset(CLI::App& root) {
   cmd->add_option("--batch-episodes", o->run.batch_episodes, "Episodes generated in parallel per batch");
   cmd->add_flag("--resume", o->run.resume, "Continue <out>.partial of an interrupted run from its last complete episode");
   cmd->add_flag("--force", o->run.force, "Overwrite an existing --out");
-  add_info(*cmd);
+  add_dataset_info(*cmd);
   cmd->callback([o, cmd] {
     if (!cmd->get_subcommands().empty()) return;  // `dataset info`
     if (o->out.empty()) throw CLI::RequiredError("--out");

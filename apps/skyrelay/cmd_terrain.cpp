@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "core/atomic_file.h"
+#include "terrain/crs.h"
 #include "terrain/prepare.h"
 #include "terrain/render.h"
 #include "terrain/summary.h"
@@ -116,7 +117,7 @@ void add_prepare(CLI::App& terrain) {
   });
 }
 
-void add_info(CLI::App& terrain) {
+void add_terrain_info(CLI::App& terrain) {
   struct State {
     std::string file;
     bool json = false;
@@ -154,7 +155,7 @@ void add_synth(CLI::App& terrain) {
   cmd->add_option("--rows", st->options.rows, "Grid height, cells (>= 2)");
   cmd->add_option("--cell", st->options.cell_m, "Cell size, m");
   cmd->add_option("--origin", st->origin, "North-west corner E,N of the grid, m");
-  cmd->add_option("--epsg", st->options.epsg, "EPSG code recorded as the stack's CRS (0: none)");
+  cmd->add_option("--epsg", st->options.epsg, "EPSG code recorded as the stack's CRS: projected, in metres, true to scale over the grid");
   cmd->add_option("--base", st->options.base_m, "Height of the lowest ground, m AMSL");
   cmd->add_option("--relief", st->options.relief_m, "Height range of the hills, m");
   cmd->add_flag("--png", st->png, "Also write the hillshade figure beside OUT (.png)");
@@ -163,8 +164,13 @@ void add_synth(CLI::App& terrain) {
     SyntheticTerrainOptions o = st->options;
     const auto [e, n] = parse_pair(st->origin, "--origin");
     o.west_m = e, o.north_m = n;
+    const std::string epsg = "--epsg " + std::to_string(o.epsg);
+    if (o.epsg <= 0) throw InputError(epsg + ": expected the EPSG code of a projected CRS in metres, such as 2157");
     { AtomicOutput probe(st->out); }  // before the PNG, so that an unusable --out leaves nothing
     const TerrainStack s = make_synthetic_terrain(o);
+    // The checks every reader of a stack makes, so that none is written that they refuse.
+    require_metric_projected_crs(s.crs_wkt, epsg);
+    require_true_scale_crs(s.crs_wkt, s.grid, epsg);
     if (st->png) write_terrain_png(s, terrain_sidecar(st->out, ".png"));
     write_terrain_stack(s, st->out);
     spdlog::info("terrain: wrote synthetic stack {} ({} x {} cells, seed {})", st->out, o.cols, o.rows, o.seed);
@@ -177,7 +183,7 @@ void add_terrain_commands(CLI::App& root) {
   CLI::App* terrain = add_family(root, "terrain");
   terrain->require_subcommand(1);
   add_prepare(*terrain);
-  add_info(*terrain);
+  add_terrain_info(*terrain);
   add_synth(*terrain);
 }
 

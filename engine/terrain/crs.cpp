@@ -1,8 +1,11 @@
 #include "terrain/crs.h"
 
 #include <ogr_spatialref.h>
+#include <proj.h>
 
 #include <cmath>
+#include <iomanip>
+#include <memory>
 #include <sstream>
 
 #include "core/error.h"
@@ -43,6 +46,56 @@ void require_metric_projected_crs(const std::string& crs_definition, const std::
        << " m; a terrain stack needs a projected CRS in metres";
     throw InputError(os.str());
   }
+}
+
+CrsScale worst_crs_scale(const std::string& crs_definition, const GridSpec& grid, const std::string& what) {
+  using PjPtr = std::unique_ptr<PJ, decltype(&proj_destroy)>;
+  const std::unique_ptr<PJ_CONTEXT, decltype(&proj_context_destroy)> ctx(proj_context_create(), proj_context_destroy);
+  proj_log_level(ctx.get(), PJ_LOG_NONE);
+  const PjPtr crs(proj_create(ctx.get(), crs_definition.c_str()), proj_destroy);
+  // The projection alone, as a PROJ string: geographic longitude and latitude (radians) on
+  // the CRS's own ellipsoid to easting and northing in metres. proj_factors on the CRS
+  // object itself would search PROJ's database for that operation at every point.
+  // The CRS's string ends in "+type=crs", which makes it a CRS again; without it, it is the
+  // operation.
+  const char* crs_string = crs ? proj_as_proj_string(ctx.get(), crs.get(), PJ_PROJ_5, nullptr) : nullptr;
+  std::string proj_string = crs_string ? crs_string : "";
+  if (const auto at = proj_string.find(" +type=crs"); at != std::string::npos) proj_string.erase(at, 10);
+  const PjPtr projection(proj_string.empty() ? nullptr : proj_create(ctx.get(), proj_string.c_str()), proj_destroy);
+  if (!projection) throw InputError(what + ": PROJ cannot read its CRS as a map projection");
+  CrsScale worst;
+  constexpr int kSteps = 4;  // 5 x 5 points
+  for (int i = 0; i <= kSteps; ++i) {
+    for (int j = 0; j <= kSteps; ++j) {
+      PJ_COORD en = proj_coord(grid.west_m + grid.cols * grid.cell_m * i / kSteps,
+                               grid.north_m - grid.rows * grid.cell_m * j / kSteps, 0, 0);
+      const PJ_COORD lp = proj_trans(projection.get(), PJ_INV, en);
+      const PJ_FACTORS f = proj_factors(projection.get(), lp);
+      if (proj_errno(projection.get()) != 0 || !std::isfinite(lp.lp.lam) || !std::isfinite(lp.lp.phi)) {
+        proj_errno_reset(projection.get());
+        continue;
+      }
+      for (const double k : {f.tissot_semimajor, f.tissot_semiminor})
+        if (std::isfinite(k) && k > 0.0 && std::abs(k - 1.0) > std::abs(worst.factor - 1.0))
+          worst = {k, proj_todeg(lp.lp.lam), proj_todeg(lp.lp.phi)};
+    }
+  }
+  return worst;
+}
+
+void require_true_scale_crs(const std::string& crs_definition, const GridSpec& grid, const std::string& what) {
+  const CrsScale worst = worst_crs_scale(crs_definition, grid, what);
+  if (std::abs(worst.factor - 1.0) <= kMaxCrsScaleError) return;
+  OGRSpatialReference srs;
+  srs.SetFromUserInput(crs_definition.c_str());
+  const char* name = srs.GetName();
+  std::ostringstream os;
+  os << what << ": CRS" << (name ? std::string(" (") + name + ")" : std::string()) << " scales distance by "
+     << std::setprecision(4) << worst.factor << " at lon " << std::fixed << std::setprecision(3) << worst.lon_deg
+     << ", lat " << worst.lat_deg << ", more than " << std::defaultfloat << kMaxCrsScaleError * 100
+     << " % from true; skyrelay measures ground distance in grid metres, so it needs a CRS true to scale there, "
+        "such as EPSG:2157 (ITM) or the local UTM zone";
+  throw InputError(os.str());
 }
 
 Wgs84Transform::Wgs84Transform(int epsg) : impl_(std::make_unique<Impl>()) {

@@ -45,6 +45,33 @@ class Wgs84Transform {
 /// CRS (degrees) or a projection in feet would be read as metres without a word.
 void require_metric_projected_crs(const std::string& crs_definition, const std::string& what);
 
+/// Largest departure from true scale that a terrain stack's CRS may have over its extent.
+/// skyrelay measures ground distance in grid metres (path loss, Earth curvature, radii),
+/// so a CRS that stretches distance by a factor s raises free-space loss by 20 log10 s dB
+/// (1 %: 0.09 dB) and moves the radio horizon with it. ITM over Ireland, and a UTM zone
+/// inside its 6 degree band, stay within 0.1 %; Web Mercator at 53 N stretches by 66 %.
+inline constexpr double kMaxCrsScaleError = 0.01;
+
+/// The point scale of a projected CRS that lies farthest from true over a grid's extent.
+struct CrsScale {
+  double factor = 1.0;  ///< grid distance over ground distance, in the worst direction
+  double lon_deg = 0.0, lat_deg = 0.0;  ///< where (WGS 84)
+};
+
+/// The scale factor farthest from 1, in any direction, of the projected CRS
+/// `crs_definition` (as require_metric_projected_crs takes it) over a 5 x 5 lattice of
+/// points spanning `grid`'s extent, corners included: PROJ's proj_factors (the semi-axes
+/// of Tissot's indicatrix) of the CRS's map projection on its own ellipsoid or sphere
+/// (Web Mercator is spherical Mercator of WGS 84 coordinates: its scale is sec(lat), and
+/// the under 0.7 % between that sphere and the ellipsoid is not counted). Points PROJ
+/// cannot evaluate are skipped (factor 1 if none can).
+/// Throws InputError "<what>: ..." if PROJ cannot read the CRS.
+CrsScale worst_crs_scale(const std::string& crs_definition, const GridSpec& grid, const std::string& what);
+
+/// Throws InputError "<what>: ..." when worst_crs_scale departs from 1 by more than
+/// kMaxCrsScaleError.
+void require_true_scale_crs(const std::string& crs_definition, const GridSpec& grid, const std::string& what);
+
 /// Irish Transverse Mercator (EPSG:2157) easting/northing of a WGS 84 point.
 Point2 itm_from_wgs84(double lon_deg, double lat_deg);
 

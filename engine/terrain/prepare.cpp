@@ -353,6 +353,7 @@ TerrainPlan plan_terrain(const PrepareOptions& o) {
   plan.options = o;
   plan.grid = terrain_grid(o);
   require_metric_projected_crs("EPSG:" + std::to_string(o.epsg), "--epsg " + std::to_string(o.epsg));
+  require_true_scale_crs("EPSG:" + std::to_string(o.epsg), plan.grid, "--epsg " + std::to_string(o.epsg));
   const bool need_data = o.dems.empty() || !o.landcover || !o.landmask;
   const fs::path data = need_data ? find_data_dir(o.data_dir) : fs::path();
   std::vector<fs::path> dems = o.dems;

@@ -158,6 +158,7 @@ TerrainStack load_terrain_stack(const fs::path& path) {
   s.crs_wkt = wkt ? wkt : "";
   CPLFree(wkt);
   require_metric_projected_crs(s.crs_wkt, name);
+  require_true_scale_crs(s.crs_wkt, s.grid, name);
   s.epsg = 0;
   const char* auth = srs->GetAuthorityName(nullptr);
   const char* code = srs->GetAuthorityCode(nullptr);

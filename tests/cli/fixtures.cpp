@@ -22,6 +22,9 @@ void write_flat_stack(const std::filesystem::path& path, int cols, int rows, flo
   if (epsg == 4326) {  // degrees: about the same place
     const double deg[6] = {-8.2, 0.004, 0.0, 53.0, 0.0, -0.004};
     std::copy(deg, deg + 6, gt);
+  } else if (epsg == 3857) {  // Web Mercator metres: about the same place
+    const double merc[6] = {-913000.0, 400.0, 0.0, 6980000.0, 0.0, -400.0};
+    std::copy(merc, merc + 6, gt);
   }
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;

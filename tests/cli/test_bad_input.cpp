@@ -47,6 +47,7 @@ void build_inputs(const fs::path& dir) {
   write_flat_stack(dir / "nan.tif", 8, 8, std::nanf(""));
   write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
   write_flat_stack(dir / "degrees.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/4326);
+  write_flat_stack(dir / "mercator.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/3857);
   write_flat_stack(dir / "deep.tif", 8, 8, -1e30f);  // an untagged nodata value
   write_ungeoreferenced_tif(dir / "nogeo.tif");
   write_corrupt_tif(dir / "corrupt.tif");
@@ -143,6 +144,10 @@ const BadInput kCases[] = {
   {"TerrainInfoUngeoreferenced", "terrain info {dir}/nogeo.tif", 2, "nogeo\\.tif.*georef", {}},
   {"TerrainInfoCorrupt", "terrain info {dir}/corrupt.tif", 2, "corrupt\\.tif", {}},
   {"TerrainGeographicCrs", "terrain prepare --dem {dir}/flat.tif --epsg 4326 --res 0.01 --extent -9,52,-8,53 --out {dir}/out.tif", 2, "--epsg 4326: CRS \\(WGS 84\\) is geographic \\(degrees\\); a terrain stack needs a projected CRS in metres", {"out.tif", "out.png", "out.json"}},
+  {"TerrainDistortingCrs", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --epsg 3857 --res 400 --extent -930000,6950000,-920000,6960000 --out {dir}/out.tif", 2, "--epsg 3857: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6[0-9]* at lon -8\\.[0-9]+, lat 52\\.[0-9]+, more than 1 % from true", {"out.tif", "out.png", "out.json"}},
+  {"TerrainInfoDistortingStack", "terrain info {dir}/mercator.tif", 2, "mercator\\.tif: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6", {}},
+  {"TerrainSynthNoCrs", "terrain synth --epsg 0 --out {dir}/out.tif --png", 2, "--epsg 0: expected the EPSG code of a projected CRS in metres", {"out.tif", "out.png"}},
+  {"TerrainSynthDistortingCrs", "terrain synth --epsg 3857 --origin -913000,6980000 --cols 16 --rows 16 --out {dir}/out.tif --png", 2, "--epsg 3857: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6", {"out.tif", "out.png"}},
   {"TerrainInfoGeographicStack", "terrain info {dir}/degrees.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic \\(degrees\\)", {}},
   {"CoverageGeographicStack", "coverage --terrain {dir}/degrees.tif --tx-lonlat -8.19,52.99 --out {dir}/cov.tif", 2, "degrees\\.tif: CRS \\(WGS 84\\) is geographic", {"cov.tif"}},
   {"TerrainInfoElevationOutOfRange", "terrain info {dir}/deep.tif", 2, "deep\\.tif: elevation -1e\\+30 m at col 0, row 0 is outside -12000\\.\\.9000 m", {}},

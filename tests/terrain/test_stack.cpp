@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 
 #include <cpl_string.h>
 #include <gdal.h>
@@ -259,6 +260,42 @@ TEST(TerrainCrs, Wgs84ToItmMatchesPublishedControlPoint) {
   EXPECT_THROW(itm_from_wgs84(std::nan(""), 53), InputError);
   EXPECT_THROW(itm_from_wgs84(-8, 95), InputError);
   EXPECT_THROW(Wgs84Transform(999999), InputError);
+}
+
+TEST(TerrainCrs, ScaleFactorsAreThoseOfTheProjection) {
+  auto grid_at = [](const std::string& crs, double lon, double lat, double size_m) {
+    const Point2 c = Wgs84Transform(crs).forward(lon, lat);
+    return GridSpec{c.e_m - size_m / 2, c.n_m + size_m / 2, size_m / 4, 4, 4};
+  };
+  // ITM is conformal with scale 0.99982 on its central meridian (-8 E); about 1 m of grid
+  // at the false origin is 1 m of ground to 2e-5 (Tissot's indicatrix a circle).
+  CrsScale s = worst_crs_scale("EPSG:2157", grid_at("EPSG:2157", -8.0, 53.5, 100.0), "itm");
+  EXPECT_NEAR(s.factor, 0.99982, 1e-6);
+  // The whole island: within 0.05 % of true, accepted.
+  const TerrainStack ireland = make_synthetic_terrain({.cols = 950, .rows = 1200, .cell_m = 400.0, .west_m = 410000.0,
+                                                        .north_m = 970000.0});
+  s = worst_crs_scale(ireland.crs_wkt, ireland.grid, "ireland");
+  EXPECT_LT(std::abs(s.factor - 1.0), 5e-4);
+  EXPECT_NO_THROW(require_true_scale_crs(ireland.crs_wkt, ireland.grid, "ireland"));
+  // Web Mercator is spherical Mercator applied to WGS 84 coordinates; its projection's scale
+  // is sec(lat): 1.6616 at 53 N, refused; 1 on the equator, accepted.
+  const double lat = 53.0 * std::numbers::pi / 180.0;
+  s = worst_crs_scale("EPSG:3857", grid_at("EPSG:3857", -8.0, 53.0, 10.0), "merc");
+  EXPECT_NEAR(s.factor, 1.0 / std::cos(lat), 1e-4);
+  try {
+    require_true_scale_crs("EPSG:3857", grid_at("EPSG:3857", -8.0, 53.0, 10'000.0), "merc.tif");
+    ADD_FAILURE() << "Web Mercator at 53 N was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("merc.tif: CRS (WGS 84 / Pseudo-Mercator) scales distance by 1.66"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(require_true_scale_crs("EPSG:3857", grid_at("EPSG:3857", 0.0, 0.0, 10'000.0), "merc"));
+  // UTM 29N (central meridian -9 E) 18 degrees off its meridian at 53 N: k0 (1 + A^2 / 2 + ...),
+  // A = 18 deg x cos 53 = 0.189 rad, about 1.018: refused, though the CRS itself is fine nearer.
+  s = worst_crs_scale("EPSG:32629", grid_at("EPSG:32629", 9.0, 53.0, 1'000.0), "utm");
+  EXPECT_NEAR(s.factor, 0.9996 * (1.0 + 0.5 * std::pow(18.0 * std::numbers::pi / 180.0 * std::cos(lat), 2)), 2e-3);
+  EXPECT_THROW(require_true_scale_crs("EPSG:32629", grid_at("EPSG:32629", 9.0, 53.0, 1'000.0), "utm"), InputError);
+  EXPECT_NO_THROW(require_true_scale_crs("EPSG:32629", grid_at("EPSG:32629", -8.0, 53.0, 100'000.0), "utm"));
 }
 
 TEST(TerrainDataDir, SearchOrderAndErrors) {
