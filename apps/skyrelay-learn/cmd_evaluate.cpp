@@ -48,6 +48,13 @@ void run_evaluate(const EvaluateOptions& o) {
   }
   if (data.empty()) throw InputError("--data: the dataset the episodes are held out from is required with --baseline");
   if (seed == 0) seed = 1;
+  {
+    std::vector<FileFlag> inputs{{"--data", data}};
+    if (!o.run.empty())
+      for (const char* f : {"config.toml", "cql.ckpt", "encoder.ckpt"})
+        inputs.emplace_back("--run's " + std::string(f), (std::filesystem::path(o.run) / f).string());
+    require_distinct_outputs({{"--out", o.out}}, inputs);
+  }
   std::optional<rl::LearnedPolicy> policy;
   if (!o.run.empty()) {
     policy.emplace(o.run);

@@ -129,13 +129,21 @@ void TerminalProgress::draw(bool final) {
   }
 }
 
-void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
-  std::vector<std::pair<std::string, std::filesystem::path>> seen;
-  for (const auto& [flag, path] : outputs) {
-    if (path.empty()) continue;
+void require_distinct_outputs(const std::vector<FileFlag>& outputs, const std::vector<FileFlag>& inputs) {
+  auto resolved = [](const std::string& path) {
     std::error_code ec;
     std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
     if (ec) p = std::filesystem::absolute(path).lexically_normal();
+    return p;
+  };
+  std::vector<std::pair<std::string, std::filesystem::path>> in, seen;
+  for (const auto& [flag, path] : inputs)
+    if (!path.empty()) in.emplace_back(flag, resolved(path));
+  for (const auto& [flag, path] : outputs) {
+    if (path.empty()) continue;
+    const std::filesystem::path p = resolved(path);
+    for (const auto& [input_flag, input] : in)
+      if (p == input) throw InputError(flag + " " + path + ": the same file as the input " + input_flag);
     for (const auto& [other_flag, other] : seen)
       if (p == other) throw InputError(flag + " " + path + ": the same file as " + other_flag);
     seen.emplace_back(flag, p);

@@ -85,10 +85,13 @@ const CLI::Validator& non_negative_integer();
 
 /// Throws InputError unless v is finite: "<what>: expected a finite number, got nan".
 void require_finite(double v, const std::string& what);
-/// Throws InputError if two of the given outputs (flag, path; empty paths skipped) are
-/// one file, which the later write would silently replace: "--png a.tif: the same file
-/// as --out".
-void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs);
+/// A command's file flag (or what names the file) and its path.
+using FileFlag = std::pair<std::string, std::string>;
+/// Throws InputError if two of `outputs` are one file, which the later write would
+/// silently replace ("--png a.tif: the same file as --out"), or if an output is one of
+/// `inputs`, which the write would destroy ("--out t.tif: the same file as the input
+/// --terrain"). Empty paths are skipped; links are resolved.
+void require_distinct_outputs(const std::vector<FileFlag>& outputs, const std::vector<FileFlag>& inputs = {});
 /// Parses "A,B" into two finite doubles; throws InputError naming `what` otherwise.
 std::pair<double, double> parse_pair(const std::string& text, const std::string& what);
 

@@ -137,6 +137,12 @@ void run_batch(const BatchState& st) {
   // Every rank loads the terrain and builds its own scene; ranks share nothing but the index rows.
   const TerrainStack terrain = load_terrain_stack(st.link.terrain);
   const std::vector<CoverageSite> sites = read_coverage_sites(st.sites, terrain);
+  {  // no site's raster, nor the index, may land on an input
+    std::vector<FileFlag> outputs{{"index.csv", (out_dir / "index.csv").string()}};
+    for (const CoverageSite& site : sites) outputs.emplace_back("site " + site.name, (out_dir / (site.name + ".tif")).string());
+    require_distinct_outputs(outputs, {{"--terrain", st.link.terrain}, {"--sites", st.sites},
+                                       {"--landcover-loss", st.link.landcover_loss}});
+  }
   const LosScene scene(terrain, los);
   if (mpi.rank() == 0)
     spdlog::info("coverage batch: {} sites, {} rank(s); scene built in {:.2f} s", sites.size(), mpi.size(),
@@ -242,7 +248,8 @@ void add_coverage_commands(CLI::App& root) {
     if (cmd->got_subcommand("batch")) return;
     if (st->terrain.empty()) throw CLI::RequiredError("--terrain");
     if (st->out.empty()) throw CLI::RequiredError("--out");
-    require_distinct_outputs({{"--out", st->out}, {"--png", st->png}});
+    require_distinct_outputs({{"--out", st->out}, {"--png", st->png}},
+                             {{"--terrain", st->terrain}, {"--landcover-loss", st->landcover_loss}});
     run_coverage(*st);
   });
 }

@@ -17,6 +17,16 @@
 
 namespace skyrelay::cli {
 namespace {
+
+/// Throws InputError if --out ends in the extension of a file written beside it (the
+/// figure's .png, the summary's .json), which would then be written over the stack.
+void require_sidecars_apart(const std::string& out, std::initializer_list<const char*> extensions) {
+  const std::string ext = std::filesystem::path(out).extension().string();
+  for (const char* e : extensions)
+    if (ext == e)
+      throw InputError("--out " + out + ": the stack's " + (ext == ".png" ? "figure" : "summary") + " is written beside it as " +
+                       terrain_sidecar(out, e).string() + ", the same file; give the GeoTIFF a .tif name");
+}
 namespace fs = std::filesystem;
 
 std::string format_extent(const PrepareOptions& o) {
@@ -101,6 +111,11 @@ void add_prepare(CLI::App& terrain) {
     parse_extent(st->extent, o);
     o.floor_land_at_sea_level = !st->keep_negative_land;
     const fs::path out = st->out;
+    std::vector<FileFlag> inputs{{"--landcover", st->landcover}, {"--landmask", st->landmask},
+                                 {"--class-table", st->class_table}};
+    for (const auto& d : st->dems) inputs.emplace_back("--dem", d);
+    require_sidecars_apart(st->out, {".png", ".json"});
+    require_distinct_outputs({{"--out", st->out}}, inputs);
     const auto t0 = std::chrono::steady_clock::now();
     bool reused = false;
     if (st->force) {
@@ -166,6 +181,7 @@ void add_synth(CLI::App& terrain) {
     o.west_m = e, o.north_m = n;
     const std::string epsg = "--epsg " + std::to_string(o.epsg);
     if (o.epsg <= 0) throw InputError(epsg + ": expected the EPSG code of a projected CRS in metres, such as 2157");
+    if (st->png) require_sidecars_apart(st->out, {".png"});
     { AtomicOutput probe(st->out); }  // before the PNG, so that an unusable --out leaves nothing
     const TerrainStack s = make_synthetic_terrain(o);
     // The checks every reader of a stack makes, so that none is written that they refuse.

@@ -203,6 +203,13 @@ std::string scenario_stack_anywhere(const Scenario& s) {
   return (ec ? p : resolved).string();
 }
 
+std::vector<std::pair<std::string, std::string>> scenario_input_files(const Scenario& s) {
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!s.source_file.empty()) files.emplace_back("--scenario", s.source_file.string());
+  if (s.terrain.stack != "auto") files.emplace_back("terrain.stack", scenario_stack_anywhere(s));
+  return files;
+}
+
 std::string csfub_cache_key_text(const Scenario& s) { return config::key_text(s, "csfub-key-v3"); }
 
 GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {

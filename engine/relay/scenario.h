@@ -196,6 +196,10 @@ std::filesystem::path scenario_stack_file(const Scenario& s);
 /// paths unchanged, a relative one made absolute from the scenario file's folder with its
 /// symbolic links and "..", "." resolved as the file system does.
 std::string scenario_stack_anywhere(const Scenario& s);
+/// The files a command reads a scenario from, as (what names it, path) pairs: its TOML file
+/// ("--scenario") and the stack that terrain.stack names (none for "auto"). Commands check
+/// that no output of theirs is one of them.
+std::vector<std::pair<std::string, std::string>> scenario_input_files(const Scenario& s);
 
 /// The region's cells on the terrain grid (cell size = terrain cell). Throws InputError
 /// if the region does not lie on the terrain's cell edges or leaves the terrain.

@@ -48,6 +48,7 @@ void build_inputs(const fs::path& dir) {
   write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
   write_flat_stack(dir / "degrees.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/4326);
   write_flat_stack(dir / "mercator.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/3857);
+  write_text(dir / "flat_site.csv", "name,e_m,n_m,agl_m\nflat,568000,692000,30\n");
   write_flat_stack(dir / "deep.tif", 8, 8, -1e30f);  // an untagged nodata value
   write_ungeoreferenced_tif(dir / "nogeo.tif");
   write_corrupt_tif(dir / "corrupt.tif");
@@ -94,6 +95,9 @@ TEST_P(BadInputTest, FailsCleanly) {
   }
   const std::string args = substitute(c.args, dir.path());
   const auto before = list_dir(dir.path());
+  std::vector<std::pair<std::string, std::string>> inputs;  // every file the case starts with, and its bytes
+  for (const auto& name : before)
+    if (fs::is_regular_file(dir / name)) inputs.emplace_back(name, read_file_bytes(dir / name));
   const CommandResult r = run_skyrelay("--no-progress " + args);
   EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
   // Exactly one error line, and it matches the documented message.
@@ -117,6 +121,8 @@ TEST_P(BadInputTest, FailsCleanly) {
   // command was asked to read.
   const auto after = list_dir(dir.path());
   EXPECT_EQ(after.size(), before.size()) << "new files appeared";
+  // ... and every file it started with, its inputs among them, is as it was.
+  for (const auto& [name, bytes] : inputs) EXPECT_TRUE(read_file_bytes(dir / name) == bytes) << name << " was changed";
 }
 
 // clang-format off
@@ -144,6 +150,14 @@ const BadInput kCases[] = {
   {"TerrainInfoUngeoreferenced", "terrain info {dir}/nogeo.tif", 2, "nogeo\\.tif.*georef", {}},
   {"TerrainInfoCorrupt", "terrain info {dir}/corrupt.tif", 2, "corrupt\\.tif", {}},
   {"TerrainGeographicCrs", "terrain prepare --dem {dir}/flat.tif --epsg 4326 --res 0.01 --extent -9,52,-8,53 --out {dir}/out.tif", 2, "--epsg 4326: CRS \\(WGS 84\\) is geographic \\(degrees\\); a terrain stack needs a projected CRS in metres", {"out.tif", "out.png", "out.json"}},
+  {"OutputIsAnInputCoverage", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/flat.tif", 2, "--out .*flat\\.tif: the same file as the input --terrain", {}},
+  {"OutputIsAnInputBatchSite", "coverage batch --terrain {dir}/flat.tif --sites {dir}/flat_site.csv --out {dir}", 2, "site flat .*flat\\.tif: the same file as the input --terrain", {"index.csv"}},
+  {"OutputIsAnInputTerrainPrepare", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/flat.tif", 2, "--out .*flat\\.tif: the same file as the input --landcover", {}},
+  {"OutputIsAnInputScenarioUsers", "scenario users --scenario {dir}/ok.toml --out {dir}/ok.toml", 2, "--out .*ok\\.toml: the same file as the input --scenario", {}},
+  {"OutputIsAnInputCsfubRun", "csfub run --scenario {dir}/ok.toml --cache {dir}/ok.csfub --out {dir}/u.csv --png {dir}/ok.csfub", 2, "--png .*ok\\.csfub: the same file as the input --cache", {"u.csv"}, true},
+  {"OutputIsAnInputCsfubStack", "csfub precompute --scenario {dir}/ok.toml --out {dir}/flat.tif", 2, "--out .*flat\\.tif: the same file as the input terrain\\.stack", {}},
+  {"OutputIsAnInputDataset", "dataset --scenario {dir}/ok.toml --transitions 40 --out {dir}/d.h5 --obs-cache {dir}/ok.toml", 2, "--obs-cache .*ok\\.toml: the same file as the input --scenario", {"d.h5"}},
+  {"TerrainOutputNamedLikeItsFigure", "terrain synth --png --out {dir}/s.png", 2, "--out .*s\\.png: the stack's figure is written beside it as .*s\\.png, the same file; give the GeoTIFF a \\.tif name", {"s.png"}},
   {"TerrainDistortingCrs", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --epsg 3857 --res 400 --extent -930000,6950000,-920000,6960000 --out {dir}/out.tif", 2, "--epsg 3857: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6[0-9]* at lon -8\\.[0-9]+, lat 52\\.[0-9]+, more than 1 % from true", {"out.tif", "out.png", "out.json"}},
   {"TerrainInfoDistortingStack", "terrain info {dir}/mercator.tif", 2, "mercator\\.tif: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6", {}},
   {"TerrainSynthNoCrs", "terrain synth --epsg 0 --out {dir}/out.tif --png", 2, "--epsg 0: expected the EPSG code of a projected CRS in metres", {"out.tif", "out.png"}},

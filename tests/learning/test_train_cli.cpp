@@ -262,11 +262,17 @@ TEST(TrainCli, BadInputFailsCleanly) {
        "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
       {"EvaluateStepsOutOfRange", "evaluate --baseline random --data " + data + " --steps -7 --out " + (dir / "x").string(),
        "--steps: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\), got -7"},
+      {"EvaluateOutputIsTheDataset", "evaluate --baseline random --data " + data + " --out " + data,
+       "--out .*: the same file as the input --data"},
+      {"EvaluateOutputIsTheRunsCheckpoint",
+       "evaluate --run " + (dir / "good").string() + " --out " + (dir / "good" / "cql.ckpt").string(),
+       "--out .*cql\\.ckpt: the same file as the input --run's cql\\.ckpt"},
       {"ExperimentSeedsNegative", "experiment --seeds -2 --out " + (dir / "x").string(),
        "--seeds -2: expected a number of seeds >= 1 \\(0: the profile's\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
+  const std::string data_bytes = read_file_bytes(data), ckpt_bytes = read_file_bytes(dir / "good" / "cql.ckpt");
   for (const Case& c : cases) {
     const CommandResult r = run_skyrelay("--no-progress " + c.args);
     EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.output;
@@ -282,6 +288,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
     EXPECT_TRUE(std::regex_search(error, std::regex(c.pattern))) << c.name << ": " << error;
     EXPECT_FALSE(fs::exists(dir / "x")) << c.name << ": a run folder was created";
   }
+  EXPECT_TRUE(read_file_bytes(data) == data_bytes) << "the dataset was changed";
+  EXPECT_TRUE(read_file_bytes(dir / "good" / "cql.ckpt") == ckpt_bytes) << "the run's checkpoint was changed";
 }
 
 }  // namespace
