@@ -54,6 +54,7 @@ void run_evaluate(const EvaluateOptions& o) {
       for (const char* f : {"config.toml", "cql.ckpt", "encoder.ckpt"})
         inputs.emplace_back("--run's " + std::string(f), (std::filesystem::path(o.run) / f).string());
     require_distinct_outputs({{"--out", o.out}}, inputs);
+    probe_outputs({{"--out", o.out}});
   }
   std::optional<rl::LearnedPolicy> policy;
   if (!o.run.empty()) {

@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include "commands.h"
+#include "core/atomic_file.h"
 #include "core/version.h"
 
 #include <unistd.h>
@@ -148,6 +149,11 @@ void require_distinct_outputs(const std::vector<FileFlag>& outputs, const std::v
       if (p == other) throw InputError(flag + " " + path + ": the same file as " + other_flag);
     seen.emplace_back(flag, p);
   }
+}
+
+void probe_outputs(const std::vector<FileFlag>& outputs) {
+  for (const auto& [flag, path] : outputs)
+    if (!path.empty()) AtomicOutput probe(path);
 }
 
 const CLI::Validator& non_negative_integer() {

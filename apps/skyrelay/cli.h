@@ -92,6 +92,10 @@ using FileFlag = std::pair<std::string, std::string>;
 /// `inputs`, which the write would destroy ("--out t.tif: the same file as the input
 /// --terrain"). Empty paths are skipped; links are resolved.
 void require_distinct_outputs(const std::vector<FileFlag>& outputs, const std::vector<FileFlag>& inputs = {});
+/// Checks, before any work, that every output (empty paths skipped) can be written where it
+/// is named (AtomicOutput's checks: its folder exists and is writable, it is not a folder),
+/// so that a command with several outputs never writes one and then fails on another.
+void probe_outputs(const std::vector<FileFlag>& outputs);
 /// Parses "A,B" into two finite doubles; throws InputError naming `what` otherwise.
 std::pair<double, double> parse_pair(const std::string& text, const std::string& what);
 

@@ -121,6 +121,7 @@ void add_run(CLI::App& parent) {
     std::vector<FileFlag> inputs = scenario_input_files(s);
     inputs.emplace_back("--cache", o->cache);
     require_distinct_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}}, inputs);
+    probe_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}});
     const int steps = o->steps < 0 ? s.uav.steps : o->steps;
     if (steps > s.uav.steps)
       throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " + std::to_string(s.uav.steps));
@@ -165,6 +166,7 @@ void add_breakdown(CLI::App& parent) {
     Scenario s = load_scenario(find_scenario_file(o->scenario));
     if (o->episodes < 1) throw InputError("--episodes: expected >= 1");
     require_distinct_outputs({{"--png", o->png}}, scenario_input_files(s));
+    probe_outputs({{"--png", o->png}});
     if (!o->bs.empty()) {
       const auto [e, n] = parse_pair(o->bs, "--bs");
       s.bs.e_m = e;
@@ -222,6 +224,7 @@ void add_tightness(CLI::App& parent) {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_tightness_config(o->config, s);  // before the terrain is loaded
     require_distinct_outputs({{"--out", o->out}}, scenario_input_files(s));
+    probe_outputs({{"--out", o->out}});
     const auto world = open_relay_world(s, progress());
     const auto t0 = std::chrono::steady_clock::now();
     const TightnessRun run = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());

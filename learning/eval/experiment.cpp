@@ -153,16 +153,22 @@ std::vector<ExperimentJob> experiment_jobs(const ExperimentProfile& p) {
 
 namespace {
 
+/// The report script must exist before hours of jobs, not only when they are done.
+void require_report_script(const ExperimentOptions& o) {
+  if (!o.report_script.empty() && !fs::is_regular_file(o.report_script))
+    throw InputError(o.report_script.string() + ": report script not found (--report-script)");
+}
+
 void prepare_dataset(const ExperimentProfile& p, const fs::path& out, Progress* progress, const Notify& notify) {
   const fs::path data = dataset_path(out);
   if (fs::exists(data) && fs::exists(out / "data" / "dataset.json")) return;
-  fs::create_directories(data.parent_path());
   const Scenario s = load_scenario(find_scenario_file(p.scenario));
   dataset::DatasetConfig c;
   c.transitions = p.transitions;
   c.seed = static_cast<std::uint64_t>(p.dataset_seed);
   c.episode_steps = p.dataset_episode_steps;
   dataset::validate_dataset_config(c, s);
+  fs::create_directories(data.parent_path());
   const auto world = open_relay_world(s, progress);
   dataset::DatasetRunOptions ro;
   ro.out = data;
@@ -196,6 +202,8 @@ bool holds_no_work(const fs::path& dir) {
 ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOptions& o, Progress* progress,
                                  const Notify& notify) {
   validate_profile(p);
+  require_report_script(o);
+  (void)load_scenario(find_scenario_file(p.scenario));  // a missing or bad scenario, before the folder is made
   if (o.shard_count < 1 || o.shard_index < 1 || o.shard_index > o.shard_count)
     throw InputError("--shard " + std::to_string(o.shard_index) + "/" + std::to_string(o.shard_count) +
                      ": expected K/N with 1 <= K <= N");
@@ -321,6 +329,7 @@ std::string summary_csv(const std::string& results_csv) {
 }
 
 void collect_experiment(const fs::path& out, const ExperimentOptions& o, const Notify& notify) {
+  require_report_script(o);
   const ExperimentProfile p = read_folder_profile(out);
   const auto jobs = experiment_jobs(p);
   std::vector<std::string> missing;

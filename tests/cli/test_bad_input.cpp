@@ -157,6 +157,8 @@ const BadInput kCases[] = {
   {"OutputIsAnInputCsfubRun", "csfub run --scenario {dir}/ok.toml --cache {dir}/ok.csfub --out {dir}/u.csv --png {dir}/ok.csfub", 2, "--png .*ok\\.csfub: the same file as the input --cache", {"u.csv"}, true},
   {"OutputIsAnInputCsfubStack", "csfub precompute --scenario {dir}/ok.toml --out {dir}/flat.tif", 2, "--out .*flat\\.tif: the same file as the input terrain\\.stack", {}},
   {"OutputIsAnInputDataset", "dataset --scenario {dir}/ok.toml --transitions 40 --out {dir}/d.h5 --obs-cache {dir}/ok.toml", 2, "--obs-cache .*ok\\.toml: the same file as the input --scenario", {"d.h5"}},
+  {"LaterOutputUnwritable", "csfub run --scenario {dir}/ok.toml --out {dir}/u.csv --geojson {dir}/not_a_dir/u.json", 2, "not_a_dir' is not a directory", {"u.csv"}},
+  {"LaterOutputUnwritableUsers", "scenario users --scenario {dir}/ok.toml --out {dir}/u.csv --geojson {dir}/a_folder", 2, "a_folder: output path is a directory", {"u.csv"}},
   {"TerrainOutputNamedLikeItsFigure", "terrain synth --png --out {dir}/s.png", 2, "--out .*s\\.png: the stack's figure is written beside it as .*s\\.png, the same file; give the GeoTIFF a \\.tif name", {"s.png"}},
   {"TerrainDistortingCrs", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --epsg 3857 --res 400 --extent -930000,6950000,-920000,6960000 --out {dir}/out.tif", 2, "--epsg 3857: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6[0-9]* at lon -8\\.[0-9]+, lat 52\\.[0-9]+, more than 1 % from true", {"out.tif", "out.png", "out.json"}},
   {"TerrainInfoDistortingStack", "terrain info {dir}/mercator.tif", 2, "mercator\\.tif: CRS \\(WGS 84 / Pseudo-Mercator\\) scales distance by 1\\.6", {}},

@@ -267,11 +267,16 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"EvaluateOutputIsTheRunsCheckpoint",
        "evaluate --run " + (dir / "good").string() + " --out " + (dir / "good" / "cql.ckpt").string(),
        "--out .*cql\\.ckpt: the same file as the input --run's cql\\.ckpt"},
+      {"ExperimentReportScriptMissing", "experiment --out " + (dir / "x").string() + " --report-script " +
+           (dir / "nope.py").string(), "nope\\.py: report script not found \\(--report-script\\)"},
+      {"ExperimentScenarioMissing", "experiment --profile " + (dir / "no_scenario.toml").string() + " --out " +
+           (dir / "x").string(), "scenario '.*none\\.toml' not found"},
       {"ExperimentSeedsNegative", "experiment --seeds -2 --out " + (dir / "x").string(),
        "--seeds -2: expected a number of seeds >= 1 \\(0: the profile's\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
+  std::ofstream(dir / "no_scenario.toml") << "scenario = \"" << (dir / "none.toml").string() << "\"\n";
   const std::string data_bytes = read_file_bytes(data), ckpt_bytes = read_file_bytes(dir / "good" / "cql.ckpt");
   for (const Case& c : cases) {
     const CommandResult r = run_skyrelay("--no-progress " + c.args);
