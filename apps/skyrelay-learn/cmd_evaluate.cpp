@@ -125,7 +125,9 @@ void run_experiment_command(ExperimentCommandOptions& o) {
     return;
   }
   if (o.out.empty()) throw InputError("--out: an experiment folder is required (or --collect DIR)");
-  if (o.seeds < 0) throw InputError("--seeds " + std::to_string(o.seeds) + ": expected a number of seeds >= 1 (0: the profile's)");
+  if (o.seeds < 0 || o.seeds > eval::kMaxExperimentSeeds)
+    throw InputError("--seeds " + std::to_string(o.seeds) + ": expected a number of seeds 1.." +
+                     std::to_string(eval::kMaxExperimentSeeds) + " (0: the profile's)");
   eval::ExperimentProfile p = eval::profile_named(o.profile);
   if (o.seeds > 0) p.seeds = o.seeds;
   const auto slash = o.shard.find('/');

@@ -2,11 +2,15 @@
 
 #include "commands.h"
 #include "core/atomic_file.h"
+#include "core/parallel.h"
 #include "core/version.h"
 
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <limits>
 #include <cstdlib>
 #include <cstdio>
 #include <sstream>
@@ -36,7 +40,7 @@ const GlobalFlags& start_program(CLI::App& app, int argc, char** argv, const std
   app.add_flag("-v,--verbose", g.verbose, "Log debug messages");
   app.add_flag("-q,--quiet", g.quiet, "Log warnings and errors only; no progress bar");
   app.add_flag("--no-progress", g.no_progress, "Do not draw progress bars");
-  app.add_option("--threads", g.threads, threads_help)->check(non_negative_integer());
+  app.add_option("--threads", g.threads, threads_help)->check(thread_count());
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--threads" && i + 1 < argc) g.threads = std::atoi(argv[i + 1]);
@@ -156,11 +160,34 @@ void probe_outputs(const std::vector<FileFlag>& outputs) {
     if (!path.empty()) AtomicOutput probe(path);
 }
 
+namespace {
+/// "" when `text` is a whole number in lo..hi, written in decimal digits alone.
+bool whole_number_within(const std::string& text, std::int64_t lo, std::int64_t hi) {
+  std::int64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  return !text.empty() && text.find_first_not_of("0123456789") == std::string::npos && r.ec == std::errc() &&
+         r.ptr == text.data() + text.size() && v >= lo && v <= hi;
+}
+}  // namespace
+
 const CLI::Validator& non_negative_integer() {
+  // The bound is TOML's largest integer: every value is recorded in a config or profile.
   static const CLI::Validator check(
       [](std::string& text) -> std::string {
-        const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
-        return digits ? std::string() : "expected a whole number >= 0, got '" + text + "'";
+        return whole_number_within(text, 0, std::numeric_limits<std::int64_t>::max())
+                   ? std::string()
+                   : "expected a whole number 0..9223372036854775807, got '" + text + "'";
+      },
+      "");
+  return check;
+}
+
+const CLI::Validator& thread_count() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        return whole_number_within(text, 0, parallel::kMaxThreads)
+                   ? std::string()
+                   : "expected 0 (one per core) to " + std::to_string(parallel::kMaxThreads) + " threads, got '" + text + "'";
       },
       "");
   return check;

@@ -82,6 +82,8 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 /// CLI11 check of a whole number >= 0 ("--seed: expected a whole number >= 0, got '-1'"),
 /// in place of CLI::NonNegativeNumber, whose message prints the whole double range.
 const CLI::Validator& non_negative_integer();
+/// CLI11 check of --threads: 0 (one per core) to parallel::kMaxThreads.
+const CLI::Validator& thread_count();
 
 /// Throws InputError unless v is finite: "<what>: expected a finite number, got nan".
 void require_finite(double v, const std::string& what);

@@ -45,6 +45,10 @@ extern "C" void AnnotateNewMemory(const char* file, int line, const volatile voi
 
 namespace skyrelay::parallel {
 
+/// Most worker threads a command may ask for (--threads): each is a TBB worker with its own
+/// stack and scratch buffers, and a huge count only exhausts memory.
+inline constexpr int kMaxThreads = 1024;
+
 #if defined(SKYRELAY_TSAN)
 #define SKYRELAY_TSAN_NOINLINE [[gnu::noinline]]
 #else

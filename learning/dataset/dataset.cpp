@@ -363,6 +363,9 @@ void validate_dataset_config(const DatasetConfig& c, const Scenario& s) {
   if (c.transitions <= 0)
     throw InputError("--transitions " + std::to_string(c.transitions) + ": expected a positive number of transitions");
   if (c.transitions > 2'000'000'000LL) throw InputError("--transitions " + std::to_string(c.transitions) + ": at most 2e9");
+  if (c.episode_steps < -1 || c.episode_steps == 0)
+    throw InputError("episode steps " + std::to_string(c.episode_steps) + ": expected 1.." +
+                     std::to_string(kMaxEpisodeSteps) + " (or -1 for the scenario's uav.steps)");
   const int T = resolved_episode_steps(c, s);
   if (T < 1 || T > kMaxEpisodeSteps)
     throw InputError("episode steps " + std::to_string(T) + ": expected 1.." + std::to_string(kMaxEpisodeSteps));
@@ -380,6 +383,13 @@ void validate_dataset_config(const DatasetConfig& c, const Scenario& s) {
     throw InputError("centroid altitude " + num(c.behaviour.centroid_agl_m) + " m: expected within the UAV's range " +
                      num(s.uav.min_agl_m) + ".." + num(s.uav.max_agl_m) + " m (uav.min_agl_m, uav.max_agl_m)");
   validate_observation_config(c.observation);
+  const double levels = (s.uav.max_agl_m - s.uav.min_agl_m) / c.observation.backhaul_level_step_m + 1.0;
+  if (levels > kMaxBackhaulLevels)
+    throw InputError("backhaul level step " + num(c.observation.backhaul_level_step_m) + " m: gives " +
+                     (levels < 1e15 ? std::to_string(static_cast<long long>(std::ceil(levels))) : num(levels)) +
+                     " cached backhaul levels between uav.min_agl_m and uav.max_agl_m, more than " +
+                     std::to_string(kMaxBackhaulLevels) + "; expected a step >= " +
+                     num((s.uav.max_agl_m - s.uav.min_agl_m) / (kMaxBackhaulLevels - 1)) + " m");
 }
 
 std::string dataset_config_toml(const Scenario& scenario, const DatasetConfig& c) {

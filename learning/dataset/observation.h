@@ -18,6 +18,9 @@ namespace skyrelay::dataset {
 /// Names of the map channels an observation may hold, in their default order.
 inline constexpr const char* kMapChannelNames[] = {"terrain", "landcover", "access", "backhaul", "users"};
 
+/// Most cached backhaul altitude levels an observation cache holds (one region raster each).
+inline constexpr int kMaxBackhaulLevels = 1000;
+
 /// What the observation holds.
 struct ObservationConfig {
   /// Side of the square window, region cells (1..256); the UAV's cell is at column and
@@ -30,7 +33,7 @@ struct ObservationConfig {
   std::vector<std::string> channels = {"terrain", "landcover", "access", "backhaul", "users"};
   /// Altitude spacing of the cached backhaul rasters, m: levels from uav.min_agl_m up in
   /// these steps, plus uav.max_agl_m; the channel interpolates linearly between levels.
-  double backhaul_level_step_m = 10.0;
+  double backhaul_level_step_m = 10.0;  // at most kMaxBackhaulLevels levels
 };
 
 /// Throws InputError unless the config is usable (window 1..256, known channels, no

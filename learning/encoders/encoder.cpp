@@ -44,8 +44,9 @@ std::vector<int> parse_hidden_units(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used == 0 || used != part.size() || v <= 0)
-      throw InputError("hidden_units '" + text + "': expected positive integers separated by commas");
+    if (used == 0 || used != part.size() || v <= 0 || v > kMaxHiddenUnits)
+      throw InputError("hidden_units '" + text + "': expected widths 1.." + std::to_string(kMaxHiddenUnits) +
+                       " separated by commas");
     out.push_back(v);
   }
   if (out.empty()) throw InputError("hidden_units '" + text + "': expected at least one width");

@@ -16,6 +16,10 @@
 
 namespace skyrelay::encoders {
 
+/// Widest hidden layer of any network (encoders and the Q-network): a 5136-input layer of
+/// this width holds 0.34 GB of float32 weights, before its gradients and Adam's moments.
+inline constexpr int kMaxHiddenUnits = 16384;
+
 /// Format version of encoder checkpoints.
 inline constexpr std::int64_t kEncoderFormatVersion = 1;
 

@@ -113,7 +113,12 @@ ExperimentProfile profile_named(const std::string& name) {
 
 void validate_profile(const ExperimentProfile& p) {
   if (p.transitions < 1) throw InputError("profile transitions: expected >= 1");
-  if (p.seeds < 1) throw InputError("profile seeds: expected >= 1");
+  if (p.seeds < 1 || p.seeds > kMaxExperimentSeeds)
+    throw InputError("profile seeds " + std::to_string(p.seeds) + ": expected 1.." + std::to_string(kMaxExperimentSeeds));
+  if (p.dataset_seed < 0) throw InputError("profile dataset_seed " + std::to_string(p.dataset_seed) + ": expected >= 0");
+  if (p.dataset_episode_steps < -1 || p.dataset_episode_steps == 0 || p.dataset_episode_steps > kMaxEpisodeSteps)
+    throw InputError("profile dataset_episode_steps " + std::to_string(p.dataset_episode_steps) +
+                     ": expected 1..1e6, or -1 for the scenario's uav.steps");
   if (p.cql_steps < 1) throw InputError("profile cql_steps: expected >= 1");
   if (p.encoder_epochs < 1) throw InputError("profile encoder_epochs: expected >= 1");
   if (p.fit_rows < 0) throw InputError("profile fit_rows: expected >= 0");
@@ -128,7 +133,8 @@ void validate_profile(const ExperimentProfile& p) {
     if (!seen.insert(r).second)
       throw InputError("profile representations: '" + r + "' is given twice (each is one job per seed)");
   }
-  latent_list(p);
+  const bool encoded = std::any_of(reprs.begin(), reprs.end(), [](const std::string& r) { return r != "raw"; });
+  if (encoded && latent_list(p).empty()) throw InputError("profile latent_dims: none given for pca, ae or vae");
 }
 
 std::string profile_toml(const ExperimentProfile& p) { return config::to_toml(p, "skyrelay experiment profile (resolved)"); }

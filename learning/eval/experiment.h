@@ -21,6 +21,9 @@
 namespace skyrelay::eval {
 
 /// What an experiment runs. Built-in profiles: "quick" and "paper" (profile_named).
+/// Most training seeds of one experiment (each multiplies every job).
+inline constexpr int kMaxExperimentSeeds = 1000;
+
 struct ExperimentProfile {
   /// Profile name (recorded in REPORT.md).
   std::string name = "custom";

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "core/error.h"
+#include "encoders/encoder.h"
 #include "rl/cql_impl.h"
 #include "rl/lanes.h"
 
@@ -34,7 +35,8 @@ void validate_cql_config(const CqlConfig& c) {
     bad_value("--lr (cql.learning_rate)", c.learning_rate, "a finite number > 0");
   if (!(std::isfinite(c.alpha) && c.alpha >= 0)) bad_value("--alpha (cql.alpha)", c.alpha, "a finite number >= 0");
   if (!(c.tau > 0 && c.tau <= 1)) bad_value("cql.tau", c.tau, "a number in (0, 1]");
-  if (c.hidden_units <= 0) bad_value("cql.hidden_units", c.hidden_units, "a width > 0");
+  if (c.hidden_units <= 0 || c.hidden_units > encoders::kMaxHiddenUnits)
+    bad_value("cql.hidden_units", c.hidden_units, ("a width 1.." + std::to_string(encoders::kMaxHiddenUnits)).c_str());
   if (c.hidden_layers < 0) bad_value("cql.hidden_layers", c.hidden_layers, "a number of layers >= 0");
   if (c.td_loss != "huber" && c.td_loss != "mse") throw InputError("--td-loss (cql.td_loss) '" + c.td_loss + "': expected huber or mse");
   if (!(std::isfinite(c.grad_clip_norm) && c.grad_clip_norm >= 0))

@@ -128,7 +128,9 @@ TEST_P(BadInputTest, FailsCleanly) {
 // clang-format off
 const BadInput kCases[] = {
   // ---- usage (exit 1)
-  {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number >= 0, got '-1'", {"users.csv"}},
+  {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '-1'", {"users.csv"}},
+  {"UsageSeedBeyondToml", "csfub run --scenario {dir}/ok.toml --seed 18446744073709551616 --out {dir}/o.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '18446744073709551616'", {"o.csv"}},
+  {"UsageThreadsTooMany", "--threads 100000 coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/cov.tif", 1, "--threads: expected 0 \\(one per core\\) to 1024 threads, got '100000'", {"cov.tif"}},
   {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "no-such-flag", {}},
   {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out", {}},
   // ---- terrain prepare / info

@@ -226,6 +226,31 @@ TEST(ExperimentProfile, ARepeatedLatentSizeOrRepresentationIsRefused) {
   EXPECT_THROW(eval::validate_profile(p), InputError);
 }
 
+TEST(ExperimentProfile, ValuesThatCannotRunAreRefusedBeforeAnyJob) {
+  auto message = [](auto edit) {
+    eval::ExperimentProfile p = eval::profile_named("quick");
+    edit(p);
+    try {
+      eval::validate_profile(p);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // A billion seeds ran out of memory listing the jobs; a negative dataset seed built a
+  // dataset whose stored config no reader could parse; no latent size ran no learned job.
+  EXPECT_EQ(message([](auto& p) { p.seeds = 1'000'000'000; }), "profile seeds 1000000000: expected 1..1000");
+  EXPECT_EQ(message([](auto& p) { p.dataset_seed = -1; }), "profile dataset_seed -1: expected >= 0");
+  EXPECT_EQ(message([](auto& p) { p.dataset_episode_steps = -9; }),
+            "profile dataset_episode_steps -9: expected 1..1e6, or -1 for the scenario's uav.steps");
+  EXPECT_EQ(message([](auto& p) { p.latent_dims = ""; }), "profile latent_dims: none given for pca, ae or vae");
+  EXPECT_EQ(message([](auto& p) {
+              p.latent_dims = "";
+              p.representations = "raw";
+            }),
+            "accepted");
+}
+
 TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   small_dataset();  // writes synth.toml and synth.tif
   TempDir dir;

@@ -262,6 +262,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
        "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
       {"EvaluateStepsOutOfRange", "evaluate --baseline random --data " + data + " --steps -7 --out " + (dir / "x").string(),
        "--steps: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\), got -7"},
+      {"TrainHiddenUnitsTooWide", common + "--repr ae --hidden-units 1000000000 --out " + (dir / "x").string(),
+       "hidden_units '1000000000': expected widths 1\\.\\.16384 separated by commas"},
       {"EvaluateOutputIsTheDataset", "evaluate --baseline random --data " + data + " --out " + data,
        "--out .*: the same file as the input --data"},
       {"EvaluateOutputIsTheRunsCheckpoint",
@@ -272,7 +274,9 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"ExperimentScenarioMissing", "experiment --profile " + (dir / "no_scenario.toml").string() + " --out " +
            (dir / "x").string(), "scenario '.*none\\.toml' not found"},
       {"ExperimentSeedsNegative", "experiment --seeds -2 --out " + (dir / "x").string(),
-       "--seeds -2: expected a number of seeds >= 1 \\(0: the profile's\\)"},
+       "--seeds -2: expected a number of seeds 1\\.\\.1000 \\(0: the profile's\\)"},
+      {"ExperimentSeedsTooMany", "experiment --seeds 100000000 --out " + (dir / "x").string(),
+       "--seeds 100000000: expected a number of seeds 1\\.\\.1000 \\(0: the profile's\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
