@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/read_file.h"
 #include "core/hash.h"
 #include "core/provenance.h"
 #include "core/version.h"
@@ -86,8 +87,7 @@ std::string bad_name_reason(const std::string& name) {
 }  // namespace
 
 std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, const TerrainStack& terrain) {
-  std::ifstream in(csv);
-  if (!in) throw InputError(csv.string() + ": cannot read the sites file (file not found or not readable)");
+  std::istringstream in(read_input_file(csv, "a sites CSV file"));
   const std::vector<std::string> known = {"name", "e_m", "n_m", "lon", "lat", "agl_m", "tx_power_dbm", "model"};
   std::map<std::string, std::size_t> col;  // column name -> index
   std::vector<std::string> header;

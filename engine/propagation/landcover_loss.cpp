@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/read_file.h"
 #include "propagation/validation.h"
 
 namespace skyrelay {
@@ -110,11 +111,7 @@ LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_v
 }
 
 LandcoverLossTable load_landcover_loss_table(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open the land-cover loss table");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_landcover_loss_csv(ss.str(), path.string());
+  return parse_landcover_loss_csv(read_input_file(path, "a land-cover loss table (CSV)"), path.string());
 }
 
 }  // namespace skyrelay

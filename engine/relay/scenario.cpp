@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "core/read_file.h"
 #include "propagation/validation.h"
 
 namespace skyrelay {
@@ -103,11 +104,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin)
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open scenario file");
-  std::ostringstream os;
-  os << in.rdbuf();
-  Scenario s = parse_scenario(os.str(), path.string());
+  Scenario s = parse_scenario(read_input_file(path, "a scenario TOML file"), path.string());
   s.source_file = path;
   return s;
 }

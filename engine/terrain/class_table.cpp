@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/read_file.h"
 
 namespace skyrelay {
 
@@ -25,8 +26,7 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 LandClassTable load_land_class_table(const std::filesystem::path& csv) {
-  std::ifstream in(csv);
-  if (!in) throw InputError(csv.string() + ": cannot open land-cover class table");
+  std::istringstream in(read_input_file(csv, "a land-cover class table (CSV)"));
   LandClassTable table;
   table.source = csv;
   std::string line;

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/read_file.h"
 #include "core/hash.h"
 
 namespace skyrelay::encoders {
@@ -78,10 +79,7 @@ void Checkpoint::write(const fs::path& path) const {
 
 Checkpoint Checkpoint::read(const fs::path& path, const std::string& kind, std::int64_t format_version) {
   const std::string name = path.string();
-  if (!fs::exists(path)) throw InputError(name + ": file not found");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(name + ": cannot open checkpoint");
-  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string all = read_input_file(path, "a checkpoint");
   if (all.size() < sizeof kCheckpointMagic || std::memcmp(all.data(), kCheckpointMagic, sizeof kCheckpointMagic) != 0)
     throw InputError(name + ": not a skyrelay checkpoint (bad magic)");
   const std::size_t at = sizeof kCheckpointMagic;

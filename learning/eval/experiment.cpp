@@ -15,6 +15,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/read_file.h"
 #include "dataset/dataset.h"
 #include "eval/evaluate.h"
 #include "relay/csfub_output.h"
@@ -62,11 +63,7 @@ std::string num(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw InputError(p.string() + ": cannot be read");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+std::string read_text(const fs::path& p) { return read_input_file(p, "a file"); }
 
 fs::path dataset_path(const fs::path& out) { return out / "data" / "dataset.h5"; }
 fs::path job_dir(const fs::path& out, const ExperimentJob& j) { return out / "runs" / j.id(); }
@@ -105,7 +102,7 @@ ExperimentProfile profile_named(const std::string& name) {
     p.eval_steps = 600;
   } else {
     if (!fs::exists(name)) throw InputError("--profile '" + name + "': expected quick, paper or a profile TOML file");
-    config::parse_toml(p, read_text(name), name);
+    config::parse_toml(p, read_input_file(name, "a profile TOML file"), name);
   }
   validate_profile(p);
   return p;

@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/read_file.h"
 #include "core/hash.h"
 #include "dataset/float16.h"
 #include "encoders/offline_data.h"
@@ -42,8 +43,8 @@ namespace {
 
 /// A file's whole content ("" when it does not exist).
 std::string file_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::error_code ec;
+  return fs::exists(p, ec) || fs::is_symlink(p, ec) ? read_input_file(p, "a file") : std::string();
 }
 
 }  // namespace

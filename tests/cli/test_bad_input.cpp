@@ -191,7 +191,9 @@ const BadInput kCases[] = {
   {"BatchSiteOutsideTerrain", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_outside.csv --out {dir}/batch", 2, "sites_outside\\.csv:2: column 2 'e_m': site at \\(100, 100\\) lies outside the terrain", {"batch"}},
   {"BatchSitesDuplicateName", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_dup.csv --out {dir}/batch", 2, "sites_dup\\.csv:3: column 1 'name': site name 'a' given twice", {"batch"}},
   {"BatchSitesUnknownColumn", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_column.csv --out {dir}/batch", 2, "sites_column\\.csv:1: column 5 'height': unknown column", {"batch"}},
-  {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: cannot read the sites file", {"batch"}},
+  {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: file not found", {"batch"}},
+  {"BatchSitesIsAFolder", "coverage batch --terrain {dir}/flat.tif --sites {dir}/a_folder --out {dir}/batch", 2, "a_folder: is a directory, expected a sites CSV file", {"batch"}},
+  {"CoverageLossTableIsAFolder", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/a_folder --out {dir}/cov.tif", 2, "a_folder: is a directory, expected a land-cover loss table \\(CSV\\)", {"cov.tif"}},
   // ---- bench
   {"BenchNoSites", "bench --terrain {dir}/flat.tif --sites 0 --json {dir}/bench.json", 2, "--sites 0: expected at least 1 site", {"bench.json"}},
   {"DemoUavAglOutOfRange", "demo --synthetic --uav-agl 20000 --out-dir {dir}/demo", 2, "--uav-agl 20000: expected a height above ground in \\(0, 10000\\] m", {"demo"}},

@@ -262,6 +262,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
        "encoder\\.ckpt: encoder has latent dimension 16, the run's --latent is 8; give --latent 16"},
       {"EvaluateStepsOutOfRange", "evaluate --baseline random --data " + data + " --steps -7 --out " + (dir / "x").string(),
        "--steps: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\), got -7"},
+      {"TrainEncoderIsAFolder", common + "--repr pca --encoder " + dir.path().string() + " --out " + (dir / "x").string(),
+       "is a directory, expected a checkpoint"},
       {"TrainHiddenUnitsTooWide", common + "--repr ae --hidden-units 1000000000 --out " + (dir / "x").string(),
        "hidden_units '1000000000': expected widths 1\\.\\.16384 separated by commas"},
       {"EvaluateOutputIsTheDataset", "evaluate --baseline random --data " + data + " --out " + data,
