@@ -37,10 +37,12 @@ double parse_k(const std::string& text) {
   try {
     std::size_t used = 0;
     const double k = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(k) && k > 0.0) return k;
+    if (used == text.size() && std::isfinite(k) && k >= kMinKFactor) return k;
   } catch (const std::exception&) {
   }
-  throw InputError("--k: expected an effective Earth-radius factor > 0 or 'inf', got '" + text + "'");
+  std::ostringstream os;
+  os << "--k: expected an effective Earth-radius factor >= " << kMinKFactor << " or 'inf', got '" << text << "'";
+  throw InputError(os.str());
 }
 
 struct CoverageState {
@@ -183,7 +185,7 @@ void add_link_options(CLI::App* cmd, CoverageState& st) {
   cmd->add_option("--tx-gain-dbi", st.options.budget.tx_gain_dbi, "Transmit antenna gain, dBi");
   cmd->add_option("--rx-gain-dbi", st.options.budget.rx_gain_dbi, "Receive antenna gain, dBi");
   cmd->add_option("--freq-ghz", st.options.budget.freq_ghz, "Carrier frequency, GHz");
-  cmd->add_option("--k", st.k, "Effective Earth-radius factor k (> 0), or 'inf' for a flat Earth");
+  cmd->add_option("--k", st.k, "Effective Earth-radius factor k (>= " + format_k(kMinKFactor) + "), or 'inf' for a flat Earth");
   cmd->add_option("--model", st.model,
                   "NLOS model: knife-edge (P.526 J(nu) at the dominant edge), deygout (up to --deygout-edges), "
                   "constant (+ --constant-nlos-db), rma-av (TR 36.777 LoS/NLoS path loss, a base station to an aerial UE)")

@@ -31,8 +31,8 @@ PathLossFamily path_loss_family(ObstructionModel m) {
 
 void validate_link_model(const LinkModel& m) {
   std::ostringstream os;
-  if (!std::isfinite(m.constant_nlos_db) || m.constant_nlos_db < 0.0) {
-    os << "constant NLOS loss " << m.constant_nlos_db << " dB: expected a finite value >= 0 dB";
+  if (!(m.constant_nlos_db >= 0.0 && m.constant_nlos_db <= kMaxExcessLossDb)) {
+    os << "constant NLOS loss " << m.constant_nlos_db << " dB: expected 0.." << kMaxExcessLossDb << " dB";
     throw InputError(os.str());
   }
   if (m.deygout_max_edges < 1 || m.deygout_max_edges > 3) {
@@ -41,9 +41,9 @@ void validate_link_model(const LinkModel& m) {
   }
   for (int c = 0; c < kLandClassCount; ++c) {
     const double l = m.landcover_loss.loss_db[static_cast<std::size_t>(c)];
-    if (!std::isfinite(l) || l < 0.0) {
+    if (!(l >= 0.0 && l <= kMaxExcessLossDb)) {
       os << "land-cover loss of " << kLandClassNames[static_cast<std::size_t>(c)] << " = " << l
-         << " dB: expected a finite value >= 0 dB";
+         << " dB: expected 0.." << kMaxExcessLossDb << " dB";
       throw InputError(os.str());
     }
   }

@@ -47,6 +47,10 @@ struct LinkBudget {
   double freq_ghz = 2.0;       ///< carrier frequency, GHz
 };
 
+/// Largest constant or land-cover excess loss a model takes, dB: far beyond any link's
+/// budget, yet it keeps RSSI finite in float32 (1e300 dB gave -inf rasters).
+inline constexpr double kMaxExcessLossDb = 1000.0;
+
 /// Propagation model options shared by every link.
 struct LinkModel {
   ObstructionModel model = ObstructionModel::kKnifeEdge;

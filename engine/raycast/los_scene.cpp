@@ -244,9 +244,9 @@ LosScene::LosScene(const TerrainStack& terrain, const LosOptions& options)
   im.options = options;
   const GridSpec& g = terrain.grid;
 
-  if (!(options.k_factor > 0.0) || std::isnan(options.k_factor))
-    throw InputError("LosOptions.k_factor must be > 0 (or +inf for a flat Earth), got " +
-                     std::to_string(options.k_factor));
+  if (!(options.k_factor >= kMinKFactor))
+    throw InputError("LosOptions.k_factor must be >= " + std::to_string(kMinKFactor) +
+                     " (or +inf for a flat Earth), got " + std::to_string(options.k_factor));
   if (!(options.earth_radius_m > 0.0) || !std::isfinite(options.earth_radius_m))
     throw InputError("LosOptions.earth_radius_m must be finite and > 0, got " +
                      std::to_string(options.earth_radius_m));

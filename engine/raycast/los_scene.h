@@ -14,6 +14,11 @@
 
 namespace skyrelay {
 
+/// Smallest effective Earth-radius factor k accepted. Strong sub-refraction brings k to
+/// about 0.5; far below that the Earth's bulge (r^2 / 2kR) swamps the terrain, and at
+/// k = 1e-300 every cell's RSSI was -inf.
+inline constexpr double kMinKFactor = 0.1;
+
 /// Options of the LOS scene. Defaults are the project's defaults (docs/propagation.md).
 struct LosOptions {
   /// Effective Earth-radius factor k. 4/3 is the standard atmosphere;

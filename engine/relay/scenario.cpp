@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "raycast/los_scene.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "core/read_file.h"
@@ -160,7 +161,8 @@ void validate_scenario(const Scenario& s) {
   require(s.link.access_model != ObstructionModel::kRmaAv, s, "link.access_model",
           "rma-av (3GPP TR 36.777) models a base station and an aerial UE, so it applies to link.backhaul_model "
           "only; expected knife-edge, deygout or constant");
-  require(s.link.k_factor > 0, s, "link.k_factor", "expected > 0 (inf = flat Earth)");
+  require(s.link.k_factor >= kMinKFactor, s, "link.k_factor",
+          "expected >= " + config::number_text(kMinKFactor) + " (inf = flat Earth)");
   in_range(s.link.freq_ghz, kMinFreqGhz, kMaxFreqGhz, "link.freq_ghz", "GHz");
   in_range(s.link.access_tx_power_dbm, kMinPowerDbm, kMaxPowerDbm, "link.access_tx_power_dbm", "dBm");
   in_range(s.link.uav_gain_dbi, kMinGainDbi, kMaxGainDbi, "link.uav_gain_dbi", "dBi");

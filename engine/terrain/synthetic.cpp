@@ -71,15 +71,24 @@ TerrainStack make_synthetic_terrain(const SyntheticTerrainOptions& o) {
     os << "synthetic terrain: " << what << " " << v << ": expected " << expected;
     throw InputError(os.str());
   };
-  if (!(o.cell_m > 0) || !std::isfinite(o.cell_m)) bad("cell size (--cell)", o.cell_m, "a finite size > 0 m");
-  if (!std::isfinite(o.west_m) || !std::isfinite(o.north_m))
-    bad("origin (--origin) coordinate", std::isfinite(o.west_m) ? o.north_m : o.west_m, "finite coordinates");
+  if (!(o.cell_m >= kMinStackCellM && o.cell_m <= kMaxStackCellM)) {
+    std::ostringstream range;
+    range << "a size " << kMinStackCellM << ".." << kMaxStackCellM << " m";
+    bad("cell size (--cell)", o.cell_m, range.str().c_str());
+  }
+  for (const double v : {o.west_m, o.north_m})
+    if (!(std::abs(v) <= kMaxStackCoordinateM)) {
+      std::ostringstream range;
+      range << "finite coordinates within " << kMaxStackCoordinateM << " m of the CRS's origin";
+      bad("origin (--origin) coordinate", v, range.str().c_str());
+    }
   if (!std::isfinite(o.base_m)) bad("base height (--base)", o.base_m, "a finite height");
   if (!std::isfinite(o.relief_m) || o.relief_m < 0) bad("relief (--relief)", o.relief_m, "a finite height >= 0 m");
   if (o.base_m < kMinElevationM || o.base_m + o.relief_m > kMaxElevationM) {
     std::ostringstream range;
     range << "base and base + relief within " << kMinElevationM << ".." << kMaxElevationM << " m";
-    bad("base height (--base)", o.base_m, range.str().c_str());
+    if (o.base_m < kMinElevationM || o.base_m > kMaxElevationM) bad("base height (--base)", o.base_m, range.str().c_str());
+    bad("relief (--relief)", o.relief_m, range.str().c_str());
   }
   TerrainStack s;
   s.grid = GridSpec{o.west_m, o.north_m, o.cell_m, o.cols, o.rows};

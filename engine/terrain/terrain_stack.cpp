@@ -158,6 +158,21 @@ TerrainStack load_terrain_stack(const fs::path& path) {
   s.crs_wkt = wkt ? wkt : "";
   CPLFree(wkt);
   require_metric_projected_crs(s.crs_wkt, name);
+  if (!std::isfinite(gt[0]) || !std::isfinite(gt[3]) || !std::isfinite(gt[1]) || std::abs(gt[0]) > kMaxStackCoordinateM ||
+      std::abs(gt[3]) > kMaxStackCoordinateM) {
+    std::ostringstream os;
+    os << name << ": grid origin " << gt[0] << ", " << gt[3] << " m: expected finite coordinates within "
+       << kMaxStackCoordinateM << " m of the CRS's origin";
+    throw InputError(os.str());
+  }
+  if (gt[1] < kMinStackCellM || gt[1] > kMaxStackCellM) {
+    std::ostringstream os;
+    os << name << ": cell size " << gt[1] << " m: expected " << kMinStackCellM << ".." << kMaxStackCellM << " m";
+    throw InputError(os.str());
+  }
+  if (ds->GetRasterXSize() < 2 || ds->GetRasterYSize() < 2)
+    throw InputError(name + ": grid of " + std::to_string(ds->GetRasterXSize()) + " x " +
+                     std::to_string(ds->GetRasterYSize()) + " cells, expected at least 2 x 2");
   require_true_scale_crs(s.crs_wkt, s.grid, name);
   s.epsg = 0;
   const char* auth = srs->GetAuthorityName(nullptr);

@@ -44,6 +44,13 @@ struct TerrainStack {
 
 /// Largest stack load_terrain_stack() accepts, in cells (about 5 GB of arrays).
 inline constexpr std::size_t kMaxStackCells = 400'000'000;
+/// Cell sizes a stack may have, m: the engine's geometry (curvature, Fresnel zones, the
+/// knife edge) is built for cells of metres to kilometres.
+inline constexpr double kMinStackCellM = 0.1;
+inline constexpr double kMaxStackCellM = 100'000.0;
+/// Largest |easting| or |northing| of a stack's origin, m: beyond the Earth's size no
+/// projected CRS places a grid.
+inline constexpr double kMaxStackCoordinateM = 1e8;
 /// Accepted range of a stack's elevations, m: the deepest ocean trench to above the
 /// highest summit. A value outside is a DEM in another unit or an untagged nodata value
 /// (-1e30, -32768 m), which would stand as a wall or a pit in every ray.

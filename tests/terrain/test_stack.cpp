@@ -126,6 +126,40 @@ TEST(TerrainStackLoad, RefusesRastersLargerThanTheLimitBeforeAllocating) {
   }
 }
 
+TEST(TerrainStack, LoadRefusesImpossibleGeometry) {
+  test::TempDir dir;
+  auto message = [&](const std::string& file, RasterSpec spec) {
+    spec.bands = 3;
+    test::write_raster(dir / file, spec, [](int, int) { return 1.0; });
+    try {
+      (void)load_terrain_stack(dir / file);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string d = dir.path().string() + "/";
+  RasterSpec s;
+  s.west = std::nan("");
+  EXPECT_EQ(message("nan.tif", s), d + "nan.tif: grid origin nan, 700000 m: expected finite coordinates within 1e+08 m of the CRS's origin");
+  s = {};
+  s.north = 1e300;
+  EXPECT_EQ(message("far.tif", s), d + "far.tif: grid origin 600000, 1e+300 m: expected finite coordinates within 1e+08 m of the CRS's origin");
+  s = {};
+  s.cell = 1e-6;
+  EXPECT_EQ(message("tiny.tif", s), d + "tiny.tif: cell size 1e-06 m: expected 0.1..100000 m");
+  s = {};
+  s.cell = 1e7;
+  EXPECT_EQ(message("huge.tif", s), d + "huge.tif: cell size 1e+07 m: expected 0.1..100000 m");
+  s = {};
+  s.cols = 40;
+  s.rows = 1;
+  EXPECT_EQ(message("strip.tif", s), d + "strip.tif: grid of 40 x 1 cells, expected at least 2 x 2");
+  s = {};
+  s.cols = s.rows = 2;
+  EXPECT_EQ(message("ok.tif", s), "accepted");
+}
+
 TEST(TerrainStackLoad, RejectsBadFilesWithOneLineNamingTheFile) {
   test::TempDir dir;
   expect_input_error_naming([&] { (void)load_terrain_stack(dir / "missing.tif"); }, dir / "missing.tif");
