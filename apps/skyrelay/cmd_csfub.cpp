@@ -223,6 +223,7 @@ void add_tightness(CLI::App& parent) {
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_tightness_config(o->config, s);  // before the terrain is loaded
+    validate_steps_option(o->steps);
     require_distinct_outputs({{"--out", o->out}}, scenario_input_files(s));
     probe_outputs({{"--out", o->out}});
     const auto world = open_relay_world(s, progress());

@@ -154,8 +154,8 @@ int default_figure_step(const CsfubEpisode& ep) {
 
 void validate_csfub_figure_options(const CsfubFigureOptions& options, int steps) {
   if (steps <= 0) throw InputError("CS-FUB figure: the episode has no steps");
-  if (options.step >= steps)
-    throw InputError("CS-FUB figure: step " + std::to_string(options.step) + " is beyond the episode's " +
+  if (options.step >= steps || options.step < -1)
+    throw InputError("CS-FUB figure: step " + std::to_string(options.step) + " is outside the episode's " +
                      std::to_string(steps) + " steps (0.." + std::to_string(steps - 1) + ", or -1)");
   if (options.px_per_cell < 2 || options.px_per_cell > 64)
     throw InputError("CS-FUB figure: " + std::to_string(options.px_per_cell) +
