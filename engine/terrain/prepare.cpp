@@ -449,7 +449,8 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   s.source.assign(n, kNoDemSource);
   for (const auto& d : dems) s.source_names.push_back(d.input->path.filename().string());
 
-  std::size_t no_dem = 0, ocean = 0, land_void = 0, first_void = 0;
+  std::size_t no_dem = 0, ocean = 0, land_void = 0, first_void = 0, land = 0, land_uncovered = 0;
+  std::size_t bad_mask = 0, first_bad_mask = 0;
   std::set<long> missing_codes;
   for (std::size_t i = 0; i < n; ++i) {
     float z = 0.0f;
@@ -462,6 +463,8 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
       }
     }
     const float m = mask[i];
+    if (std::isfinite(m) && std::lround(m) != 0 && std::lround(m) != 1 && std::lround(m) != 2 && bad_mask++ == 0)
+      first_bad_mask = i;
     const bool is_ocean = std::isfinite(m) && std::lround(m) == 0;
     if (s.source[i] == kNoDemSource) {
       ++no_dem;
@@ -477,6 +480,10 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     s.elevation_m[i] = z;
     LandClass cls = LandClass::kWater;
     const float c = codes[i];
+    if (!is_ocean && !is_inland_water) {
+      ++land;
+      land_uncovered += !std::isfinite(c);
+    }
     if (std::isfinite(c) && !is_ocean && !is_inland_water) {
       const long code = std::lround(c);
       if (const auto found = table.lookup(static_cast<int>(code)))
@@ -486,6 +493,21 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     }
     s.landcover[i] = static_cast<std::uint8_t>(cls);
   }
+  auto at = [&](std::size_t i) {
+    const Point2 p = grid.itm_from_cell(static_cast<int>(i % static_cast<std::size_t>(grid.cols)),
+                                        static_cast<int>(i / static_cast<std::size_t>(grid.cols)));
+    return "E " + fmt_num(p.e_m) + ", N " + fmt_num(p.n_m);
+  };
+  if (bad_mask > 0)
+    throw InputError(mask_input->path.string() + ": " + std::to_string(bad_mask) + " cells hold a value other than " +
+                     "0 (ocean), 1 (land) or 2 (inland water), the first at " + at(first_bad_mask));
+  if (land > 0 && land_uncovered == land)
+    throw InputError(lc_input->path.string() + ": no land-cover value on any of the extent's " + std::to_string(land) +
+                     " land cells (its data lie outside the extent, or are all nodata)");
+  if (land_uncovered > 0)  // a coastline's few cells are expected (0.5 % of Ireland's); more is worth a warning
+    spdlog::log(land_uncovered > land / 20 ? spdlog::level::warn : spdlog::level::info,
+                "terrain: {} of {} land cells have no land-cover value in {}; they are classed as water",
+                land_uncovered, land, lc_input->path.string());
   if (!missing_codes.empty()) {
     std::string list;
     int shown = 0;

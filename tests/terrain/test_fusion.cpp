@@ -193,6 +193,36 @@ TEST(TerrainFusion, UnknownLandCoverCodeIsABadInputNamingCodeAndFile) {
   }
 }
 
+TEST(TerrainFusion, LandMaskOrLandCoverThatCannotBeRightIsABadInput) {
+  auto message = [](TinyWorld& w) {
+    w.add_dem("dem.tif", RasterSpec{}, [](int, int) { return 30.0; });
+    try {
+      (void)prepare_terrain(w.options);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  {  // a land mask value other than 0, 1, 2
+    TinyWorld w;
+    w.set_landmask([](int c, int) { return c < 8 ? 7.0 : 1.0; });
+    const std::string m = message(w);
+    EXPECT_NE(m.find("mask.tif: 8 cells hold a value other than 0 (ocean), 1 (land) or 2 (inland water), the first at E "),
+              std::string::npos) << m;
+  }
+  {  // land cover with no value on the extent's land (all nodata, or its data elsewhere)
+    TinyWorld w;
+    w.set_landcover([](int, int) { return 0.0; }, "empty_lc.tif");
+    const std::string m = message(w);
+    EXPECT_NE(m.find("empty_lc.tif: no land-cover value on any of the extent's 16 land cells"), std::string::npos) << m;
+  }
+  {  // a few land cells without cover are classed as water, as on a coastline
+    TinyWorld w;
+    w.set_landcover([](int c, int r) { return c < 4 && r < 4 ? 0.0 : 231.0; });
+    EXPECT_EQ(message(w), "accepted");
+  }
+}
+
 TEST(TerrainFusion, ExtentCrossingTheDataEdgeFillsUncoveredOceanWithZero) {
   TinyWorld w;
   RasterSpec half;
