@@ -501,13 +501,6 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   if (bad_mask > 0)
     throw InputError(mask_input->path.string() + ": " + std::to_string(bad_mask) + " cells hold a value other than " +
                      "0 (ocean), 1 (land) or 2 (inland water), the first at " + at(first_bad_mask));
-  if (land > 0 && land_uncovered == land)
-    throw InputError(lc_input->path.string() + ": no land-cover value on any of the extent's " + std::to_string(land) +
-                     " land cells (its data lie outside the extent, or are all nodata)");
-  if (land_uncovered > 0)  // a coastline's few cells are expected (0.5 % of Ireland's); more is worth a warning
-    spdlog::log(land_uncovered > land / 20 ? spdlog::level::warn : spdlog::level::info,
-                "terrain: {} of {} land cells have no land-cover value in {}; they are classed as water",
-                land_uncovered, land, lc_input->path.string());
   if (!missing_codes.empty()) {
     std::string list;
     int shown = 0;
@@ -536,6 +529,13 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                      "have no DEM value (nodata voids, or outside every DEM), the first at E " + fmt_num(p.e_m) +
                      ", N " + fmt_num(p.n_m) + "; add a DEM that covers them (a coarser --dem fills a finer one's voids)");
   }
+  if (land > 0 && land_uncovered == land)
+    throw InputError(lc_input->path.string() + ": no land-cover value on any of the extent's " + std::to_string(land) +
+                     " land cells (its data lie outside the extent, or are all nodata)");
+  if (land_uncovered > 0)  // a coastline's few cells are expected (0.5 % of Ireland's); more is worth a warning
+    spdlog::log(land_uncovered > land / 20 ? spdlog::level::warn : spdlog::level::info,
+                "terrain: {} of {} land cells have no land-cover value in {}; they are classed as water",
+                land_uncovered, land, lc_input->path.string());
   if (no_dem > 0)
     spdlog::info("terrain: {} ocean cells lie outside every DEM; set to 0 m with source {}", no_dem,
                  static_cast<int>(kNoDemSource));
