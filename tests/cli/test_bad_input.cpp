@@ -44,6 +44,7 @@ void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) <
 void build_inputs(const fs::path& dir) {
   write_flat_stack(dir / "flat.tif", 40, 40, 50.0f);
   write_flat_stack(dir / "water.tif", 40, 40, 0.0f, /*landclass=*/0.0f);
+  write_flat_stack(dir / "land.tif", 40, 40, 1.0f);  // a land mask: 1 everywhere
   write_flat_stack(dir / "nan.tif", 8, 8, std::nanf(""));
   write_flat_stack(dir / "oneband.tif", 8, 8, 10.0f, 1.0f, /*bands=*/1);
   write_flat_stack(dir / "degrees.tif", 8, 8, 10.0f, 1.0f, 3, /*epsg=*/4326);
@@ -142,7 +143,7 @@ const BadInput kCases[] = {
   {"TerrainResolutionNaN", "terrain prepare --dem {dir}/flat.tif --res nan --out {dir}/out.tif", 2, "(res|resolution).*(finite|positive|nan)", {"out.tif"}},
   {"TerrainExtentMalformed", "terrain prepare --dem {dir}/flat.tif --extent 1,2,3 --out {dir}/out.tif", 2, "--extent", {"out.tif"}},
   {"TerrainExtentOutsideData", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --extent 400000,900000,404000,904000 --out {dir}/out.tif", 2, "outside|no dem|covers no", {"out.tif"}},
-  {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
+  {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/land.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
   {"TerrainPrepareOutputIsAFolder", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/a_folder", 2, "a_folder: output path is a directory", {"a_folder.png", "a_folder.json"}},
   {"TerrainSynthTooLarge", "terrain synth --cols 100000 --rows 100000 --out {dir}/out.tif", 2, "grid 100000 x 100000 cells exceeds the limit of 400000000 cells", {"out.tif"}},
   {"TerrainSynthBadCell", "terrain synth --cell nan --out {dir}/out.tif", 2, "synthetic terrain: cell size \\(--cell\\) nan: expected a size 0\\.1\\.\\.100000 m", {"out.tif"}},
