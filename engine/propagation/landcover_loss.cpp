@@ -61,6 +61,7 @@ double LandcoverLossTable::loss_for(int class_code) const {
 }
 
 LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_view source) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // a UTF-8 byte order mark, as spreadsheets write
   LandcoverLossTable table;
   std::array<bool, kLandClassCount> seen{};
   bool header = false;

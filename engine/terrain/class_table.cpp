@@ -26,7 +26,9 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 LandClassTable load_land_class_table(const std::filesystem::path& csv) {
-  std::istringstream in(read_input_file(csv, "a land-cover class table (CSV)"));
+  std::string text = read_input_file(csv, "a land-cover class table (CSV)");
+  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark, as spreadsheets write
+  std::istringstream in(text);
   LandClassTable table;
   table.source = csv;
   std::string line;

@@ -344,7 +344,7 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
     while (shown < 64 && have.compare(0, shown, want, 0, shown) == 0) shown += 4;
     throw InputError(name + ": observation cache was built for another scenario, terrain, observation config or skyrelay build (key " +
                      have.substr(0, shown) + ", scenario '" + world.scenario().name + "' needs " + want.substr(0, shown) +
-                     "); delete it or pass another --obs-cache");
+                     "); delete it to rebuild it (`dataset` also takes another --obs-cache)");
   }
   const std::string_view payload(bytes.data() + sizeof h, h.payload_bytes);
   if (sha256_hex(payload.data(), payload.size()) != std::string(h.payload_sha256_hex, 64))

@@ -43,6 +43,10 @@ TEST(LandcoverLoss, LoaderOverridesDefaults) {
     std::ofstream(dir / "t.csv") << table_csv(kGoodRows);
   }
   EXPECT_EQ(load_landcover_loss_table(dir / "t.csv"), LandcoverLossTable{});
+  {  // as a spreadsheet saves it: a UTF-8 byte order mark first
+    std::ofstream(dir / "bom.csv") << "\xEF\xBB\xBF" << table_csv(kGoodRows);
+  }
+  EXPECT_EQ(load_landcover_loss_table(dir / "bom.csv"), LandcoverLossTable{});
 }
 
 TEST(LandcoverLoss, RejectsBadCsv) {

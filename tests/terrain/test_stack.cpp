@@ -231,6 +231,16 @@ TEST(TerrainLandClass, NamesAndTheShippedClcTable) {
   EXPECT_FALSE(t.lookup(777).has_value());
 }
 
+TEST(TerrainLandClass, TableWithAByteOrderMarkReadsAsWithout) {
+  test::TempDir dir;
+  const std::string body = "code,class\n111,built_up\n211,open\n";
+  test::write_file_text(dir / "plain.csv", body);
+  test::write_file_text(dir / "bom.csv", "\xEF\xBB\xBF" + body);
+  const LandClassTable plain = load_land_class_table(dir / "plain.csv"), bom = load_land_class_table(dir / "bom.csv");
+  EXPECT_EQ(bom.lookup(111), plain.lookup(111));
+  EXPECT_EQ(bom.lookup(211), std::optional<LandClass>(LandClass::kOpen));
+}
+
 TEST(TerrainLandClass, TableErrorsNameFileAndLine) {
   test::TempDir dir;
   test::write_file_text(dir / "bad.csv", "code,class\n111,built_up\n112,jungle\n");
