@@ -45,6 +45,17 @@ int main(int argc, char** argv) {
     std::printf("skyrelay %s\n", kVersion);
     return 0;
   }
+  if (!family_found) {  // a word that names no command (the value of --threads aside)
+    for (int i = 1; i < argc; ++i) {
+      const std::string_view a = argv[i];
+      if (a == "--threads") {
+        ++i;
+      } else if (!a.starts_with("-")) {
+        std::fprintf(stderr, "[error] unknown command '%s'; `skyrelay --help` lists the commands\n", argv[i]);
+        return static_cast<int>(ExitCode::kUsage);
+      }
+    }
+  }
   const std::filesystem::path target = own_folder(argv[0]) / std::string(program);
   argv[0] = const_cast<char*>(target.c_str());
   ::execv(target.c_str(), argv);

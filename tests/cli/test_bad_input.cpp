@@ -132,6 +132,7 @@ const BadInput kCases[] = {
   {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '-1'", {"users.csv"}},
   {"UsageSeedBeyondToml", "csfub run --scenario {dir}/ok.toml --seed 18446744073709551616 --out {dir}/o.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '18446744073709551616'", {"o.csv"}},
   {"UsageThreadsTooMany", "--threads 100000 coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/cov.tif", 1, "--threads: expected 0 \\(one per core\\) to 1024 threads, got '100000'", {"cov.tif"}},
+  {"UsageUnknownCommand", "--threads 1 bogus --out {dir}/x.tif", 1, "unknown command 'bogus'; `skyrelay --help` lists the commands", {"x.tif"}},
   {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "no-such-flag", {}},
   {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out", {}},
   // ---- terrain prepare / info
