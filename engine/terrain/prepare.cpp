@@ -462,15 +462,13 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
         break;
       }
     }
-    const float m = mask[i];
-    if (std::isfinite(m) && std::lround(m) != 0 && std::lround(m) != 1 && std::lround(m) != 2 && bad_mask++ == 0)
-      first_bad_mask = i;
-    const bool is_ocean = std::isfinite(m) && std::lround(m) == 0;
+    const long mask_code = std::isfinite(mask[i]) ? std::lround(mask[i]) : 1;  // no mask value: land
+    if ((mask_code < 0 || mask_code > 2) && bad_mask++ == 0) first_bad_mask = i;
+    const bool is_ocean = mask_code == 0, is_inland_water = mask_code == 2;
     if (s.source[i] == kNoDemSource) {
       ++no_dem;
       if (!is_ocean && land_void++ == 0) first_void = i;
     }
-    const bool is_inland_water = std::isfinite(m) && std::lround(m) == 2;
     if (is_ocean) {
       z = 0.0f;
       ++ocean;
@@ -482,18 +480,19 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
     const float c = codes[i];
     if (!is_ocean && !is_inland_water) {
       ++land;
-      land_uncovered += !std::isfinite(c);
-    }
-    if (std::isfinite(c) && !is_ocean && !is_inland_water) {
-      const long code = std::lround(c);
-      if (const auto found = table.lookup(static_cast<int>(code)))
-        cls = *found;
-      else
-        missing_codes.insert(code);
+      if (!std::isfinite(c)) {
+        ++land_uncovered;
+      } else {
+        const long code = std::lround(c);
+        if (const auto found = table.lookup(static_cast<int>(code)))
+          cls = *found;
+        else
+          missing_codes.insert(code);
+      }
     }
     s.landcover[i] = static_cast<std::uint8_t>(cls);
   }
-  auto at = [&](std::size_t i) {
+  auto at = [&](std::size_t i) {  // "E .., N .." of cell i's centre
     const Point2 p = grid.itm_from_cell(static_cast<int>(i % static_cast<std::size_t>(grid.cols)),
                                         static_cast<int>(i / static_cast<std::size_t>(grid.cols)));
     return "E " + fmt_num(p.e_m) + ", N " + fmt_num(p.n_m);
@@ -523,11 +522,9 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   }
   if (land_void > 0) {
     // A DEM's nodata void (or the edge of its data) on land: 0 m there would be a pit.
-    const Point2 p = grid.itm_from_cell(static_cast<int>(first_void % static_cast<std::size_t>(grid.cols)),
-                                        static_cast<int>(first_void / static_cast<std::size_t>(grid.cols)));
     throw InputError(dem_names + ": " + std::to_string(land_void) + " cells that the land mask does not mark as ocean " +
-                     "have no DEM value (nodata voids, or outside every DEM), the first at E " + fmt_num(p.e_m) +
-                     ", N " + fmt_num(p.n_m) + "; add a DEM that covers them (a coarser --dem fills a finer one's voids)");
+                     "have no DEM value (nodata voids, or outside every DEM), the first at " + at(first_void) +
+                     "; add a DEM that covers them (a coarser --dem fills a finer one's voids)");
   }
   if (land > 0 && land_uncovered == land)
     throw InputError(lc_input->path.string() + ": no land-cover value on any of the extent's " + std::to_string(land) +
