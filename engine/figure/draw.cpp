@@ -79,10 +79,15 @@ void text(cv::Mat& img, const std::string& s, cv::Point origin, double scale, co
   cv::putText(img, ascii(s), origin, kFont, scale, colour, thickness, cv::LINE_AA);
 }
 
+namespace {
+/// Stroke width of halo_text's paper halo under text of `thickness` at `scale`.
+int halo_thickness(double scale, int thickness) { return thickness + std::max(2, px(5 * scale)); }
+}  // namespace
+
 void halo_text(cv::Mat& img, const std::string& s, cv::Point origin, double scale, const cv::Scalar& colour,
                int thickness) {
   const std::string a = ascii(s);
-  cv::putText(img, a, origin, kFont, scale, kPaper, thickness + std::max(2, px(5 * scale)), cv::LINE_AA);
+  cv::putText(img, a, origin, kFont, scale, kPaper, halo_thickness(scale, thickness), cv::LINE_AA);
   cv::putText(img, a, origin, kFont, scale, colour, thickness, cv::LINE_AA);
 }
 
@@ -135,21 +140,23 @@ namespace {
 struct NorthArrowLayout {
   cv::Size size;
   cv::Point tip, base, n_origin;
-  int thick = 0;
+  int thick = 0;  ///< the arrow's stroke
+  int halo = 0;   ///< its paper halo's stroke
 };
+constexpr double kArrowTip = 0.35;  ///< arrowhead length over the arrow's
+constexpr int kNorthLetterThickness = 2;
 NorthArrowLayout north_arrow_layout(double scale) {
   NorthArrowLayout l;
   const int len = px(60 * scale);
   l.thick = std::max(2, px(3 * scale));
-  const int halo = l.thick + 4;
-  constexpr double kTip = 0.35;  // arrowhead length over the arrow's
-  const int head = static_cast<int>(std::ceil(kTip * len * std::sqrt(0.5))) + halo / 2 + 1;  // head half-width
+  l.halo = l.thick + 4;
+  const int head = static_cast<int>(std::ceil(kArrowTip * len * std::sqrt(0.5))) + l.halo / 2 + 1;  // head half-width
   int n_base = 0;
-  const cv::Size n = cv::getTextSize("N", kFont, scale, 2 + std::max(2, px(5 * scale)), &n_base);  // with halo
+  const cv::Size n = cv::getTextSize("N", kFont, scale, halo_thickness(scale, kNorthLetterThickness), &n_base);
   const int w = std::max(n.width + 2, 2 * head + 1);
-  l.tip = {w / 2, halo / 2 + 1};
+  l.tip = {w / 2, l.halo / 2 + 1};
   l.base = {w / 2, l.tip.y + len};
-  l.n_origin = {(w - n.width) / 2 + 1, std::max(l.base.y + halo / 2 + 1, l.base.y + px(30 * scale) - n.height / 2) + n.height};
+  l.n_origin = {(w - n.width) / 2 + 1, std::max(l.base.y + l.halo / 2 + 1, l.base.y + px(30 * scale) - n.height / 2) + n.height};
   l.size = {w, l.n_origin.y + n_base + 1};
   return l;
 }
@@ -160,9 +167,9 @@ cv::Size north_arrow_size(double scale) { return north_arrow_layout(scale).size;
 cv::Rect draw_north_arrow(cv::Mat& map, cv::Point top_left, double scale) {
   const NorthArrowLayout l = north_arrow_layout(scale);
   const cv::Point tip = top_left + l.tip, base = top_left + l.base;
-  cv::arrowedLine(map, base, tip, kPaper, l.thick + 4, cv::LINE_AA, 0, 0.35);
-  cv::arrowedLine(map, base, tip, cv::Scalar(20, 20, 20), l.thick, cv::LINE_AA, 0, 0.35);
-  halo_text(map, "N", top_left + l.n_origin, scale, cv::Scalar(20, 20, 20), 2);
+  cv::arrowedLine(map, base, tip, kPaper, l.halo, cv::LINE_AA, 0, kArrowTip);
+  cv::arrowedLine(map, base, tip, cv::Scalar(20, 20, 20), l.thick, cv::LINE_AA, 0, kArrowTip);
+  halo_text(map, "N", top_left + l.n_origin, scale, cv::Scalar(20, 20, 20), kNorthLetterThickness);
   return {top_left, l.size};
 }
 
@@ -172,9 +179,9 @@ MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corne
   out.scale_bar = draw_scale_bar(map, m_per_px, corner, inset_px, bar_scale);
   const cv::Size a = north_arrow_size(arrow_scale);
   const cv::Rect& bar = out.scale_bar;
-  const int gap = inset_px;
-  const cv::Point beside = corner == Corner::kBottomLeft ? cv::Point(bar.x + bar.width + gap, bar.y + bar.height - a.height)
-                                                         : cv::Point(bar.x - gap - a.width, bar.y + bar.height - a.height);
+  const cv::Point beside = corner == Corner::kBottomLeft
+                               ? cv::Point(bar.x + bar.width + inset_px, bar.y + bar.height - a.height)
+                               : cv::Point(bar.x - inset_px - a.width, bar.y + bar.height - a.height);
   const cv::Rect whole(0, 0, map.cols, map.rows);
   for (const cv::Point tl : {cv::Point(inset_px, inset_px), cv::Point(map.cols - inset_px - a.width, inset_px), beside}) {
     const cv::Rect box(tl, a);
