@@ -53,8 +53,7 @@ void run_evaluate(const EvaluateOptions& o) {
     if (!o.run.empty())
       for (const char* f : {"config.toml", "cql.ckpt", "encoder.ckpt"})
         inputs.emplace_back("--run's " + std::string(f), (std::filesystem::path(o.run) / f).string());
-    require_distinct_outputs({{"--out", o.out}}, inputs);
-    probe_outputs({{"--out", o.out}});
+    require_usable_outputs({{"--out", o.out}}, inputs);
   }
   std::optional<rl::LearnedPolicy> policy;
   if (!o.run.empty()) {

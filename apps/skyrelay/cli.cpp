@@ -160,6 +160,11 @@ void probe_outputs(const std::vector<FileFlag>& outputs) {
     if (!path.empty()) AtomicOutput probe(path);
 }
 
+void require_usable_outputs(const std::vector<FileFlag>& outputs, const std::vector<FileFlag>& inputs) {
+  require_distinct_outputs(outputs, inputs);
+  probe_outputs(outputs);
+}
+
 namespace {
 /// "" when `text` is a whole number in lo..hi, written in decimal digits alone.
 bool whole_number_within(const std::string& text, std::int64_t lo, std::int64_t hi) {

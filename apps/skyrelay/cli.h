@@ -98,6 +98,8 @@ void require_distinct_outputs(const std::vector<FileFlag>& outputs, const std::v
 /// is named (AtomicOutput's checks: its folder exists and is writable, it is not a folder),
 /// so that a command with several outputs never writes one and then fails on another.
 void probe_outputs(const std::vector<FileFlag>& outputs);
+/// Both of the above on the same outputs: the check of a command whose outputs are all new files.
+void require_usable_outputs(const std::vector<FileFlag>& outputs, const std::vector<FileFlag>& inputs = {});
 /// Parses "A,B" into two finite doubles; throws InputError naming `what` otherwise.
 std::pair<double, double> parse_pair(const std::string& text, const std::string& what);
 

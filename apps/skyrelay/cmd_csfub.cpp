@@ -68,10 +68,10 @@ void add_precompute(CLI::App& parent) {
     if (mpi.parallel() && o->resume)
       throw InputError("--resume: not available under mpirun (ranks keep no resume file); rerun without it");
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
-    require_distinct_outputs({{"--out", o->out.empty() ? s.name + ".csfub" : o->out}}, scenario_input_files(s));
-    const auto world = open_relay_world(s, mpi.rank() == 0 ? progress() : nullptr);
     CsfubPrecomputeOptions p;
     p.out = o->out.empty() ? fs::path(s.name + ".csfub") : fs::path(o->out);
+    require_distinct_outputs({{"--out", p.out.string()}}, scenario_input_files(s));
+    const auto world = open_relay_world(s, mpi.rank() == 0 ? progress() : nullptr);
     p.resume = o->resume;
     const auto t0 = std::chrono::steady_clock::now();
     if (mpi.parallel()) {
@@ -120,8 +120,7 @@ void add_run(CLI::App& parent) {
     if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
     std::vector<FileFlag> inputs = scenario_input_files(s);
     inputs.emplace_back("--cache", o->cache);
-    require_distinct_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}}, inputs);
-    probe_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}});
+    require_usable_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}}, inputs);
     const int steps = o->steps < 0 ? s.uav.steps : o->steps;
     if (steps > s.uav.steps)
       throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " + std::to_string(s.uav.steps));
@@ -165,8 +164,7 @@ void add_breakdown(CLI::App& parent) {
   cmd->callback([o] {
     Scenario s = load_scenario(find_scenario_file(o->scenario));
     if (o->episodes < 1) throw InputError("--episodes: expected >= 1");
-    require_distinct_outputs({{"--png", o->png}}, scenario_input_files(s));
-    probe_outputs({{"--png", o->png}});
+    require_usable_outputs({{"--png", o->png}}, scenario_input_files(s));
     if (!o->bs.empty()) {
       const auto [e, n] = parse_pair(o->bs, "--bs");
       s.bs.e_m = e;
@@ -224,8 +222,7 @@ void add_tightness(CLI::App& parent) {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_tightness_config(o->config, s);  // before the terrain is loaded
     validate_steps_option(o->steps);
-    require_distinct_outputs({{"--out", o->out}}, scenario_input_files(s));
-    probe_outputs({{"--out", o->out}});
+    require_usable_outputs({{"--out", o->out}}, scenario_input_files(s));
     const auto world = open_relay_world(s, progress());
     const auto t0 = std::chrono::steady_clock::now();
     const TightnessRun run = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());

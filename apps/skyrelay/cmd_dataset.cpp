@@ -76,7 +76,7 @@ void add_dataset(CLI::App& root) {
     o->run.out = o->out;
     o->run.obs_cache = o->obs_cache;
     require_distinct_outputs({{"--out", o->out}, {"--obs-cache", o->obs_cache}}, scenario_input_files(s));
-    probe_outputs({{"--out", o->out}});
+    probe_outputs({{"--out", o->out}});  // not --obs-cache: an existing cache is read, and its own errors say more
     if (fs::exists(o->run.out) && !o->run.force && !o->run.resume)
       throw InputError(o->out + ": exists; pass --force to overwrite it (or --resume to finish an interrupted run)");
     TerrainStack t = resolve_scenario_terrain(s, progress());

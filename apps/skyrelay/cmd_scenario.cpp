@@ -68,8 +68,7 @@ void add_users(CLI::App& parent) {
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_steps_option(o->steps);
-    require_distinct_outputs({{"--out", o->out}, {"--geojson", o->geojson}}, scenario_input_files(s));
-    probe_outputs({{"--out", o->out}, {"--geojson", o->geojson}});
+    require_usable_outputs({{"--out", o->out}, {"--geojson", o->geojson}}, scenario_input_files(s));
     const TerrainStack t = resolve_scenario_terrain(s, progress());
     const UserTrajectories traj = generate_user_trajectories(s, t, o->seed, o->steps);
     write_users_csv(traj, t, o->out);
