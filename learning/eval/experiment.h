@@ -20,10 +20,10 @@
 
 namespace skyrelay::eval {
 
-/// What an experiment runs. Built-in profiles: "quick" and "paper" (profile_named).
 /// Most training seeds of one experiment (each multiplies every job).
 inline constexpr int kMaxExperimentSeeds = 1000;
 
+/// What an experiment runs. Built-in profiles: "quick" and "paper" (profile_named).
 struct ExperimentProfile {
   /// Profile name (recorded in REPORT.md).
   std::string name = "custom";
