@@ -17,7 +17,6 @@
 
 #include <algorithm>
 #include <cstddef>
-#include <cstdint>
 #include <type_traits>
 #include <utility>
 
@@ -36,11 +35,13 @@
 
 #if defined(SKYRELAY_TSAN)
 #include <sanitizer/tsan_interface.h>
-// TSan's dynamic annotations: reads of this thread between Begin and End are not checked;
-// NewMemory forgets every access recorded in a range, as for freshly allocated memory.
+// TSan's dynamic annotations: reads of this thread between Begin and End are not checked.
 extern "C" void AnnotateIgnoreReadsBegin(const char* file, int line);
 extern "C" void AnnotateIgnoreReadsEnd(const char* file, int line);
-extern "C" void AnnotateNewMemory(const char* file, int line, const volatile void* mem, unsigned long size);
+// The runtime's per-thread switch: between begin and end this thread's memory accesses are
+// neither checked nor recorded (its synchronisation still is).
+extern "C" void __tsan_ignore_thread_begin();
+extern "C" void __tsan_ignore_thread_end();
 #endif
 
 namespace skyrelay::parallel {
@@ -49,27 +50,21 @@ namespace skyrelay::parallel {
 /// stack and scratch buffers, and a huge count only exhausts memory.
 inline constexpr int kMaxThreads = 1024;
 
-#if defined(SKYRELAY_TSAN)
-#define SKYRELAY_TSAN_NOINLINE [[gnu::noinline]]
-#else
-#define SKYRELAY_TSAN_NOINLINE
-#endif
-
-/// Calls `f()`. In a TSan build it is never inlined, so that the frames of the TBB call
-/// made in `f` (TBB's wait node and context among them) lie below every local of the
-/// caller, where RegionSync::forget_dead_stack() reaches them; inlined, the compiler may
-/// place them above the caller's RegionSync.
-template <class F>
-SKYRELAY_TSAN_NOINLINE void call_in_own_frame(const F& f) {
-  f();
-}
-
 /// The fork and join edges of one parallel region (see the file comment), at the
 /// addresses of its two members, so that regions, nested or concurrent, stay apart.
 /// Construct it on the calling thread's stack (a local of the wrapper), wrap the body
 /// with `task()`, then call `fork()` just before the TBB call. Each task enters first
 /// (`enter()`) and keeps the returned `Leave` alive until it ends; the destructor, on the
 /// calling thread once the region has ended (or is unwinding), takes the join edge.
+///
+/// Between two tasks a thread runs TBB's inline bookkeeping, after the join edge of the
+/// task it ended: it splits ranges, folds the task tree and, after a region's last task,
+/// releases the region's wait node, which lies in TBB's frames on the calling thread's
+/// stack. The calling thread wakes inside libtbb, where TSan sees no edge, and reuses
+/// those bytes in its next frames (a later loop body at that depth), so TSan would pair
+/// the two. These accesses are TBB's, not skyrelay's: a thread ignores its own accesses
+/// from the end of each task until it enters its next task or ends a region it started.
+/// Every access of a loop body, and of the caller before and after its loops, is checked.
 class RegionSync {
  public:
   class Leave {
@@ -81,6 +76,7 @@ class RegionSync {
 #if defined(SKYRELAY_TSAN)
       asm volatile("" ::: "memory");  // no store of the task's may move below the edge
       __tsan_release(&region_->join_);
+      between_tasks(true);
 #endif
     }
 
@@ -93,8 +89,8 @@ class RegionSync {
   RegionSync& operator=(const RegionSync&) = delete;
   ~RegionSync() {
 #if defined(SKYRELAY_TSAN)
+    between_tasks(false);
     __tsan_acquire(&join_);
-    forget_dead_stack();
 #endif
   }
 
@@ -115,21 +111,18 @@ class RegionSync {
 #endif
   }
 
-  /// Takes the fork edge on the task's thread; the returned guard gives the join edge.
-  /// `captured` is the task closure's copy of the region's address. The closure was
-  /// written by the calling thread, and the edge that orders that write is the one being
-  /// taken, so this one read is made unchecked; every other read of the task comes after
-  /// the edge. Entering also releases the join address: TBB's last task of a region
-  /// updates the region's wait node (on the caller's stack) after its join edge, and the
-  /// caller's later calls reuse those bytes; the thread's next task carries that update
-  /// to the join of its own region, which is what TBB's hand-off truly guarantees.
+  /// Takes the fork edge on the task's thread and checks the thread's accesses again;
+  /// the returned guard gives the join edge. `captured` is the task closure's copy of the
+  /// region's address. The closure was written by the calling thread, and the edge that
+  /// orders that write is the one being taken, so this one read is made unchecked; every
+  /// other read of the task comes after the edge.
   [[nodiscard]] static Leave enter(RegionSync* const& captured) {
 #if defined(SKYRELAY_TSAN)
     AnnotateIgnoreReadsBegin(__FILE__, __LINE__);
     RegionSync* const region = *static_cast<RegionSync* const volatile*>(&captured);
     AnnotateIgnoreReadsEnd(__FILE__, __LINE__);
     __tsan_acquire(&region->fork_);
-    __tsan_release(&region->join_);
+    between_tasks(false);
     asm volatile("" ::: "memory");  // no load of the task's may move above the edge
     return Leave(region);
 #else
@@ -139,22 +132,26 @@ class RegionSync {
 
  private:
 #if defined(SKYRELAY_TSAN)
-  /// Bytes of stack below a region's RegionSync that TBB's frames of the region can span
-  /// (its wait node sits a few hundred bytes down).
-  static constexpr unsigned long kDeadStackBytes = 16 * 1024;
-  /// TBB's last task of the region updates the region's wait node, on this thread's stack
-  /// in TBB's frames below this object, after its join edge, and this thread wakes inside
-  /// libtbb, where TSan sees no edge. Once the region has ended nothing touches those
-  /// bytes again, yet TSan would pair that update with this thread's next use of them (a
-  /// later region's body running at that depth). So the dead stack below this object
-  /// (this object lives in the wrapper's frame; the wrapper made its TBB call through
-  /// call_in_own_frame, so everything below it is TBB's frames of the ended region, or
-  /// free) is made new memory: a region that has ended leaves no history
-  /// on the stack. Races on the heap, and between the bodies of a live region, are kept.
-  void forget_dead_stack() const {
-    const auto top = reinterpret_cast<std::uintptr_t>(this);
-    AnnotateNewMemory(__FILE__, __LINE__, reinterpret_cast<const volatile void*>(top - kDeadStackBytes),
-                      kDeadStackBytes);
+  /// Whether this thread ignores its accesses, as a thread-local that stops ignoring when
+  /// the thread exits (TSan refuses a thread that ends while ignoring: a TBB worker's
+  /// last task leaves it ignoring).
+  struct Ignoring {
+    bool on = false;
+    void set(bool ignore) {
+      if (on == ignore) return;
+      on = ignore;
+      if (ignore)
+        __tsan_ignore_thread_begin();
+      else
+        __tsan_ignore_thread_end();
+    }
+    ~Ignoring() { set(false); }
+  };
+  /// Starts (true) or stops (false) ignoring this thread's accesses between its tasks;
+  /// does nothing if the thread is already in that state.
+  static void between_tasks(bool ignore) {
+    thread_local Ignoring ignoring;
+    ignoring.set(ignore);
   }
 #endif
 
@@ -169,7 +166,7 @@ void for_range(const Range& range, const Body& body, Partitioner&& partitioner =
   RegionSync sync;
   const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
-  call_in_own_frame([&] { oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner)); });
+  oneapi::tbb::parallel_for(range, task, std::forward<Partitioner>(partitioner));
 }
 
 /// tbb::parallel_for over the indices [first, last): `body(i)` for each.
@@ -179,7 +176,7 @@ void for_each_index(Index first, Index last, const Body& body) {
   RegionSync sync;
   const auto task = sync.task(body);
   sync.fork();  // after the closure is built: the tasks read it
-  call_in_own_frame([&] { oneapi::tbb::parallel_for(first, last, task); });
+  oneapi::tbb::parallel_for(first, last, task);
 }
 
 /// Sorts [first, last) by operator<, in parallel: equal parts sorted by tasks, then
@@ -216,7 +213,7 @@ void in_arena(oneapi::tbb::task_arena& arena, const F& f) {
   RegionSync sync;
   const auto task = sync.task(f);
   sync.fork();  // after the closure is built: the task reads it
-  call_in_own_frame([&] { arena.execute(task); });
+  arena.execute(task);
 }
 
 }  // namespace skyrelay::parallel
