@@ -139,15 +139,19 @@ void validate_scenario(const Scenario& s) {
   in_range(s.users.height_m, 0.0, kMaxTerminalHeightM, "users.height_m", "m");
   require(s.users.speed_mps > 0, s, "users.speed_mps", "expected > 0");
   in_range(s.users.speed_mps, 0.0, kMaxUserSpeedMps, "users.speed_mps", "m/s");
-  require(s.users.pause_s >= 0, s, "users.pause_s", "expected >= 0");
+  in_range(s.users.pause_s, 0.0, kMaxPauseSeconds, "users.pause_s", "s");
   // The users' common point lies in the region, so a wider disc only wastes draws.
   const double diagonal_m = std::hypot(s.region.width_m, s.region.height_m);
   in_range(s.users.start_radius_m, 0.0, diagonal_m, "users.start_radius_m", "m (0 to the region's diagonal)");
   require(s.users.start_itm.empty() || static_cast<int>(s.users.start_itm.size()) == s.users.count, s,
           "users.start_itm", "expected one [E, N] per user (users.count = " + std::to_string(s.users.count) + ")");
+  // A step is at most the region's extent on its axis: a longer one leaves the region in one move.
   require(s.uav.step_e_m > 0, s, "uav.step_e_m", "expected > 0");
+  in_range(s.uav.step_e_m, 0.0, s.region.width_m, "uav.step_e_m", "m (up to region.width_m)");
   require(s.uav.step_n_m > 0, s, "uav.step_n_m", "expected > 0");
+  in_range(s.uav.step_n_m, 0.0, s.region.height_m, "uav.step_n_m", "m (up to region.height_m)");
   require(s.uav.step_z_m > 0, s, "uav.step_z_m", "expected > 0");
+  in_range(s.uav.step_z_m, 0.0, kMaxTerminalHeightM, "uav.step_z_m", "m");
   require(s.uav.min_agl_m > 0, s, "uav.min_agl_m", "expected > 0");
   in_range(s.uav.max_agl_m, 0.0, kMaxTerminalHeightM, "uav.max_agl_m", "m");
   require(s.uav.min_agl_m <= s.uav.max_agl_m, s, "uav.min_agl_m",

@@ -28,6 +28,8 @@ void validate_steps_option(int steps);
 /// heights of propagation/validation.h: a 1e6 m/s user walked for minutes a step.
 inline constexpr double kMaxUserSpeedMps = 100.0;        ///< users.speed_mps
 inline constexpr double kMaxStepSeconds = 3'600.0;       ///< uav.dt_s
+/// users.pause_s: no pause outlasts the longest episode (kMaxEpisodeSteps of kMaxStepSeconds).
+inline constexpr double kMaxPauseSeconds = kMaxStepSeconds * kMaxEpisodeSteps;
 inline constexpr double kMinThresholdDbm = -200.0, kMaxThresholdDbm = 50.0;  ///< tau_access, tau_backhaul
 
 /// The operating region: an axis-aligned rectangle in the terrain CRS (EPSG:2157). Its

@@ -188,12 +188,17 @@ TEST(Scenario, ValuesBeyondTheirRangeNameTheKey) {
       {"[link]\ntau_backhaul_dbm = -1e12\n", "key 'link.tau_backhaul_dbm': expected -200..50 dBm"},
       {"[region]\nheight_m = 0\n", "key 'region.height_m': expected > 0"},
       {"[uav]\nstep_z_m = 0\n", "key 'uav.step_z_m': expected > 0"},
+      {"[users]\npause_s = 1e300\n", "key 'users.pause_s': expected 0..3.6e+09 s"},
+      {"[uav]\nstep_e_m = 1e12\n", "key 'uav.step_e_m': expected 0..24000 m (up to region.width_m)"},
+      {"[uav]\nstep_n_m = 1e12\n", "key 'uav.step_n_m': expected 0..24000 m (up to region.height_m)"},
+      {"[uav]\nstep_z_m = 1e9\n", "key 'uav.step_z_m': expected 0..10000 m"},
       {"name = \"../esc\"\n", "key 'name': expected a file-name-safe name"},
       {"name = \"sub/x\"\n", "key 'name': expected a file-name-safe name"},
   };
   for (const auto& c : cases) EXPECT_THAT(error_of(c.toml), HasSubstr(std::string("x.toml: ") + c.message)) << c.toml;
   // The limits themselves are accepted.
   EXPECT_EQ(error_of("[bs]\nmast_m = 10000\n[users]\nspeed_mps = 100\nstart_radius_m = 33941\n"), "");
+  EXPECT_EQ(error_of("[users]\npause_s = 3.6e9\n[uav]\nstep_e_m = 24000\nstep_n_m = 24000\nstep_z_m = 10000\n"), "");
 }
 
 TEST(Scenario, EpisodeLengthIsCapped) {
