@@ -2,6 +2,7 @@
 
 #include "commands.h"
 #include "core/atomic_file.h"
+#include "core/number.h"
 #include "core/parallel.h"
 #include "core/version.h"
 
@@ -209,19 +210,12 @@ void require_finite(double v, const std::string& what) {
 std::pair<double, double> parse_pair(const std::string& text, const std::string& what) {
   const auto comma = text.find(',');
   if (comma == std::string::npos) throw InputError(what + ": expected 'A,B', got '" + text + "'");
-  double a = 0, b = 0;
-  try {
-    std::size_t n1 = 0, n2 = 0;
-    const std::string sa = text.substr(0, comma), sb = text.substr(comma + 1);
-    a = std::stod(sa, &n1);
-    b = std::stod(sb, &n2);
-    if (n1 != sa.size() || n2 != sb.size()) throw std::invalid_argument("trailing");
-  } catch (const std::exception&) {
-    throw InputError(what + ": expected two numbers 'A,B', got '" + text + "'");
-  }
-  require_finite(a, what);
-  require_finite(b, what);
-  return {a, b};
+  const std::optional<double> a = parse_decimal(std::string_view(text).substr(0, comma));
+  const std::optional<double> b = parse_decimal(std::string_view(text).substr(comma + 1));
+  if (!a || !b) throw InputError(what + ": expected two numbers 'A,B', got '" + text + "'");
+  require_finite(*a, what);
+  require_finite(*b, what);
+  return {*a, *b};
 }
 
 }  // namespace skyrelay::cli

@@ -14,6 +14,7 @@
 #include "mpi_world.h"
 #include "coverage/batch.h"
 #include "core/atomic_file.h"
+#include "core/number.h"
 #include "coverage/coverage.h"
 #include "propagation/landcover_loss.h"
 #include "raycast/los_scene.h"
@@ -34,12 +35,8 @@ std::string format_k(double k) {
 /// Parses --k: a number > 0 or "inf" (flat Earth).
 double parse_k(const std::string& text) {
   if (text == "inf" || text == "infinity" || text == "Inf") return std::numeric_limits<double>::infinity();
-  try {
-    std::size_t used = 0;
-    const double k = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(k) && k >= kMinKFactor) return k;
-  } catch (const std::exception&) {
-  }
+  const std::optional<double> k = parse_decimal(text);
+  if (k && std::isfinite(*k) && *k >= kMinKFactor) return *k;
   std::ostringstream os;
   os << "--k: expected an effective Earth-radius factor >= " << kMinKFactor << " or 'inf', got '" << text << "'";
   throw InputError(os.str());

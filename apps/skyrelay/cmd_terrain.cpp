@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "core/atomic_file.h"
+#include "core/number.h"
 #include "terrain/crs.h"
 #include "terrain/prepare.h"
 #include "terrain/render.h"
@@ -39,16 +40,14 @@ std::string format_extent(const PrepareOptions& o) {
 /// Parses "E0,N0,E1,N1" into the options' extent.
 void parse_extent(const std::string& text, PrepareOptions& o) {
   std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw InputError("--extent: expected four numbers 'E0,N0,E1,N1', got '" + text + "'");
-    }
+  std::string_view rest = text;
+  for (;;) {  // every comma separates two numbers: "1,2,3,4," holds an empty fifth
+    const std::size_t comma = rest.find(',');
+    const std::optional<double> x = parse_decimal(rest.substr(0, comma));
+    if (!x) throw InputError("--extent: expected four numbers 'E0,N0,E1,N1', got '" + text + "'");
+    v.push_back(*x);
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
   }
   if (v.size() != 4) throw InputError("--extent: expected four numbers 'E0,N0,E1,N1', got '" + text + "'");
   for (double x : v) require_finite(x, "--extent");

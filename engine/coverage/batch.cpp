@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/read_file.h"
 #include "core/hash.h"
+#include "core/number.h"
 #include "core/provenance.h"
 #include "core/version.h"
 #include "terrain/crs.h"
@@ -60,16 +61,10 @@ std::string exact(double v) {
 
 double parse_number(const std::string& text, const std::filesystem::path& csv, int line, std::size_t col,
                     const std::string& name) {
-  double v = 0;
-  std::size_t used = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size()) bad_cell(csv, line, col, name, "expected a number, got '" + text + "'");
-  if (!std::isfinite(v)) bad_cell(csv, line, col, name, "expected a finite number, got '" + text + "'");
-  return v;
+  const std::optional<double> v = parse_decimal(text);
+  if (!v) bad_cell(csv, line, col, name, "expected a decimal number, got '" + text + "'");
+  if (!std::isfinite(*v)) bad_cell(csv, line, col, name, "expected a finite number, got '" + text + "'");
+  return *v;
 }
 
 /// Why `name` cannot name a site's files ("<name>.tif" beside index.csv), or "".

@@ -143,6 +143,7 @@ const BadInput kCases[] = {
   {"TerrainResolutionZero", "terrain prepare --dem {dir}/flat.tif --res 0 --out {dir}/out.tif", 2, "--res", {"out.tif"}},
   {"TerrainResolutionNaN", "terrain prepare --dem {dir}/flat.tif --res nan --out {dir}/out.tif", 2, "(res|resolution).*(finite|positive|nan)", {"out.tif"}},
   {"TerrainExtentMalformed", "terrain prepare --dem {dir}/flat.tif --extent 1,2,3 --out {dir}/out.tif", 2, "--extent", {"out.tif"}},
+  {"TerrainExtentTrailingComma", "terrain prepare --dem {dir}/flat.tif --extent 1,2,3,4, --out {dir}/out.tif", 2, "--extent: expected four numbers 'E0,N0,E1,N1', got '1,2,3,4,'", {"out.tif"}},
   {"TerrainExtentOutsideData", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --extent 400000,900000,404000,904000 --out {dir}/out.tif", 2, "outside|no dem|covers no", {"out.tif"}},
   {"TerrainClassCodeMissing", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/land.tif --class-table {dir}/bad_class_table.csv --extent 560000,684000,576000,700000 --out {dir}/out.tif", 2, "code", {"out.tif"}},
   {"TerrainPrepareOutputIsAFolder", "terrain prepare --dem {dir}/flat.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/a_folder", 2, "a_folder: output path is a directory", {"a_folder.png", "a_folder.json"}},
@@ -191,7 +192,7 @@ const BadInput kCases[] = {
   {"CoverageFrequencyOutOfRange", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --freq-ghz 0 --out {dir}/cov.tif", 2, "frequency 0 GHz", {"cov.tif"}},
   {"CoverageUngeoreferencedTerrain", "coverage --terrain {dir}/nogeo.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nogeo\\.tif", {"cov.tif"}},
   // ---- coverage batch
-  {"BatchSitesNotANumber", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_nan.csv --out {dir}/batch", 2, "sites_nan\\.csv:2: column 4 'agl_m': expected a number, got 'abc'", {"batch"}},
+  {"BatchSitesNotANumber", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_nan.csv --out {dir}/batch", 2, "sites_nan\\.csv:2: column 4 'agl_m': expected a decimal number, got 'abc'", {"batch"}},
   {"BatchSiteOutsideTerrain", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_outside.csv --out {dir}/batch", 2, "sites_outside\\.csv:2: column 2 'e_m': site at \\(100, 100\\) lies outside the terrain", {"batch"}},
   {"BatchSitesDuplicateName", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_dup.csv --out {dir}/batch", 2, "sites_dup\\.csv:3: column 1 'name': site name 'a' given twice", {"batch"}},
   {"BatchSitesUnknownColumn", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_column.csv --out {dir}/batch", 2, "sites_column\\.csv:1: column 5 'height': unknown column", {"batch"}},

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/grid.h"
 #include "core/hash.h"
+#include "core/number.h"
 #include "core/units.h"
 #include "support/test_support.h"
 
@@ -43,6 +44,20 @@ TEST(Units, CurvatureDrop) {
   // 10 km with k = 4/3: 1e8 / (2 * 4/3 * R) = 5.886 m
   EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 1e8 / (2 * kStandardK * kEarthRadius_m), 1e-12);
   EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 5.886, 0.001);
+}
+
+TEST(ParseDecimal, TakesDecimalNumbersWholeAndNothingElse) {
+  EXPECT_EQ(parse_decimal("42"), 42.0);
+  EXPECT_EQ(parse_decimal("-1.5e3"), -1500.0);
+  EXPECT_EQ(parse_decimal("+0.25"), 0.25);
+  EXPECT_EQ(parse_decimal(".5"), 0.5);
+  EXPECT_EQ(parse_decimal("1E-3"), 1e-3);
+  EXPECT_EQ(parse_decimal(" 7\t"), 7.0);
+  EXPECT_TRUE(std::isinf(*parse_decimal("inf")));
+  EXPECT_TRUE(std::isnan(*parse_decimal("nan")));
+  // std::stod takes all of these, or a prefix of them.
+  for (const char* bad : {"", " ", "1 2", "0x10", "0x1p3", "1,", "12abc", "+-1", "++1", "+", "-", "1e", "1e400", "e5"})
+    EXPECT_EQ(parse_decimal(bad), std::nullopt) << "'" << bad << "'";
 }
 
 TEST(Hash, KnownSha256) {

@@ -120,7 +120,8 @@ TEST_P(BatchSitesBad, OneLineNamingLineAndColumn) {
 INSTANTIATE_TEST_SUITE_P(
     Rows, BatchSitesBad,
     ::testing::Values(
-        BadSites{"name,e_m,n_m,agl_m\na,505000,795000,abc\n", "sites.csv:2: column 4 'agl_m': expected a number, got 'abc'"},
+        BadSites{"name,e_m,n_m,agl_m\na,505000,795000,abc\n", "sites.csv:2: column 4 'agl_m': expected a decimal number, got 'abc'"},
+        BadSites{"name,e_m,n_m,agl_m\na,505000,795000,0x1e\n", ":2: column 4 'agl_m': expected a decimal number, got '0x1e'"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,nan\n", ":2: column 4 'agl_m': expected a finite number"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,-3\n", ":2: column 4 'agl_m': expected a height >= 0 m"},
         BadSites{"name,e_m,n_m,agl_m\na,1,2,30\n", ":2: column 2 'e_m': site at \\(1, 2\\) lies outside the terrain"},
