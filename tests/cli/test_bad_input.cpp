@@ -112,6 +112,9 @@ TEST_P(BadInputTest, FailsCleanly) {
     }
   if (c.exit_code != 1) {
     EXPECT_EQ(error_lines, 1) << r.output;
+    // The error ends the output: no line of it runs on (an echoed newline) below it.
+    const std::string after = r.output.substr(r.output.find(error_line) + error_line.size());
+    EXPECT_EQ(after.find_first_not_of(" \n"), std::string::npos) << r.output;
   }
   RecordProperty("exit_code", r.exit_code);
   RecordProperty("message", error_line);
@@ -196,6 +199,7 @@ const BadInput kCases[] = {
   {"BatchSiteOutsideTerrain", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_outside.csv --out {dir}/batch", 2, "sites_outside\\.csv:2: column 2 'e_m': site at \\(100, 100\\) lies outside the terrain", {"batch"}},
   {"BatchSitesDuplicateName", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_dup.csv --out {dir}/batch", 2, "sites_dup\\.csv:3: column 1 'name': site name 'a' given twice", {"batch"}},
   {"BatchSitesUnknownColumn", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_column.csv --out {dir}/batch", 2, "sites_column\\.csv:1: column 5 'height': unknown column", {"batch"}},
+  {"ErrorEchoesControlCharactersEscaped", "coverage --terrain \"{dir}/two$(printf 'a\\n\\033')lines.tif\" --tx 568000,692000 --out {dir}/cov.tif", 2, "twoa\\\\x0a\\\\x1blines\\.tif: file not found$", {"cov.tif"}},
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: file not found", {"batch"}},
   {"BatchSitesIsAFolder", "coverage batch --terrain {dir}/flat.tif --sites {dir}/a_folder --out {dir}/batch", 2, "a_folder: is a directory, expected a sites CSV file", {"batch"}},
   {"CoverageLossTableIsAFolder", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/a_folder --out {dir}/cov.tif", 2, "a_folder: is a directory, expected a land-cover loss table \\(CSV\\)", {"cov.tif"}},
