@@ -236,8 +236,6 @@ std::vector<float> warp_to_grid(GDALDataset& src, const std::string& name, const
   gdal::StringList args;
   args.add("-r").add(method).add("-et").add("0").add("-dstnodata").add("nan").add("-wo").add("INIT_DEST=NO_DATA")
       .add("-wo").add("NUM_THREADS=2").add("-wm").add("256");
-  const WarpOptionsPtr opts(GDALWarpAppOptionsNew(args.get(), nullptr));
-  if (!opts) throw RunError("GDALWarp options rejected: " + gdal::last_error_line());
   GDALDatasetH src_h = GDALDataset::ToHandle(&src);
   gdal::DatasetPtr band1;  // a one-band VRT view of a multi-band source
   if (src.GetRasterCount() > 1) {
@@ -249,6 +247,14 @@ std::vector<float> warp_to_grid(GDALDataset& src, const std::string& name, const
     if (!band1) throw InputError(name + ": cannot select band 1 (" + gdal::last_error_line() + ")");
     src_h = GDALDataset::ToHandle(band1.get());
   }
+  // A float raster with NaN pixels but no nodata tag: NaN is its nodata (GDAL would
+  // otherwise average the NaN into every target cell).
+  GDALRasterBandH band = GDALGetRasterBand(src_h, 1);
+  int has_nodata = 0;
+  GDALGetRasterNoDataValue(band, &has_nodata);
+  if (!has_nodata && GDALDataTypeIsFloating(GDALGetRasterDataType(band))) args.add("-srcnodata").add("nan");
+  const WarpOptionsPtr opts(GDALWarpAppOptionsNew(args.get(), nullptr));
+  if (!opts) throw RunError("GDALWarp options rejected: " + gdal::last_error_line());
   int usage_error = 0;
   CPLErrorReset();
   GDALDatasetH out = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, opts.get(), &usage_error);

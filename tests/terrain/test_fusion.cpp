@@ -135,6 +135,25 @@ TEST(TerrainFusion, AverageSkipsNodataAndAnEmptyCellFallsToTheNextDem) {
     }
 }
 
+TEST(TerrainFusion, NanPixelsOfAnUntaggedDemAreNodata) {
+  // A float DEM with NaN holes and no nodata tag: each 400 m cell is the mean of its
+  // finite pixels (GDAL's average took the NaN in, and the cell became a void).
+  TinyWorld w;
+  const auto v = [](int c, int r) { return (c + 2 * r) % 7 == 0 ? std::nan("") : value_1(c, r); };
+  w.add_dem("fine.tif", RasterSpec{}, v);
+  const TerrainStack s = prepare_terrain(w.options);
+  for (int br = 0; br < 4; ++br)
+    for (int bc = 0; bc < 4; ++bc) {
+      double sum = 0;
+      int n = 0;
+      for (int r = 4 * br; r < 4 * br + 4; ++r)
+        for (int c = 4 * bc; c < 4 * bc + 4; ++c)
+          if (!std::isnan(v(c, r))) sum += v(c, r), ++n;
+      ASSERT_GT(n, 0);
+      EXPECT_NEAR(s.elevation_at(bc, br), sum / n, 1e-4) << bc << "," << br;
+    }
+}
+
 TEST(TerrainFusion, OceanIsClampedToZeroAndBecomesWater) {
   TinyWorld w;
   w.set_landmask([](int c, int) { return c < 8 ? 0.0 : 1.0; });
