@@ -3,17 +3,21 @@
 #include "rl/train.h"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <sstream>
+#include <string_view>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/read_file.h"
 #include "core/hash.h"
+#include "core/number.h"
 #include "dataset/float16.h"
 #include "encoders/offline_data.h"
 #include "encoders/random.h"
@@ -105,17 +109,49 @@ std::string csv_row(long long step, const UpdateStats& s) {
   return buf;
 }
 
-/// Keeps the header and the rows of steps <= `step` (a resume drops rows logged after the
-/// checkpoint it restarts from).
-void truncate_csv(const fs::path& p, long long step) {
+/// The step of a well-formed log row (a step, then five numbers, as csv_row writes them),
+/// or nullopt: a row cut short by a kill, or an edited one.
+std::optional<long long> row_step(std::string_view line) {
+  std::vector<std::string_view> fields;
+  for (std::size_t at = 0;;) {
+    const std::size_t comma = line.find(',', at);
+    fields.push_back(line.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at));
+    if (comma == std::string_view::npos) break;
+    at = comma + 1;
+  }
+  if (fields.size() != 6) return std::nullopt;
+  long long step = 0;
+  const auto [end, ec] = std::from_chars(fields[0].data(), fields[0].data() + fields[0].size(), step);
+  if (ec != std::errc{} || end != fields[0].data() + fields[0].size() || step < 0) return std::nullopt;
+  for (std::size_t i = 1; i < fields.size(); ++i)
+    if (!parse_decimal(fields[i])) return std::nullopt;
+  return step;
+}
+
+/// Keeps the header and the well-formed rows of steps <= `step`, in increasing step order
+/// (a resume drops rows logged after the checkpoint it restarts from); returns how many
+/// malformed or out-of-order rows it dropped.
+int truncate_csv(const fs::path& p, long long step) {
   std::string kept = csv_header();
+  int dropped = 0;
   if (std::ifstream in(p); in) {
     std::string line;
     std::getline(in, line);
-    while (std::getline(in, line))
-      if (!line.empty() && std::stoll(line.substr(0, line.find(','))) <= step) kept += line + "\n";
+    long long last = -1;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const std::optional<long long> s = row_step(line);
+      if (!s || *s <= last) {
+        ++dropped;
+        continue;
+      }
+      if (*s > step) continue;
+      last = *s;
+      kept += line + "\n";
+    }
   }
   write_file_atomic(p, kept.data(), kept.size());
+  return dropped;
 }
 
 /// The log interval's running sums, exactly (hex floats).
@@ -275,7 +311,9 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     parse_accumulator(resume_ckpt->meta("log_accumulator"), acc, acc_n, cql_path.string());
     note("resuming at step " + std::to_string(step));
   }
-  truncate_csv(csv_path, step);
+  if (const int dropped = truncate_csv(csv_path, step); dropped > 0)
+    note(csv_path.string() + ": dropped " + std::to_string(dropped) + " malformed or out-of-order row" +
+         (dropped > 1 ? "s" : "") + " of the log");
   std::ofstream csv(csv_path, std::ios::app);
   sum.start_step = step;
   guard.dir.clear();  // from here on the folder is a run: stopped, it resumes

@@ -43,10 +43,14 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
     EXPECT_TRUE(std::regex_search(read_file_bytes(dir / "part_eval.json"), std::regex("\"trained_steps\": *130\\b")));
   }
   EXPECT_EQ(rl::LearnedPolicy(dir / "full").trained_steps(), 300);
+  // A log damaged while the run was stopped (a row cut short, an edited row, one of a step
+  // beyond the checkpoint) comes back as the uninterrupted run's log.
+  std::ofstream(dir / "part" / "train.csv", std::ios::app) << "abc,1,2,3,4,5\n100,0.5,0.25\n140,1,1,1,1,1\n";
   const CommandResult rest = run_skyrelay("--no-progress --threads 1 train --resume " + (dir / "part").string());
   ASSERT_EQ(rest.exit_code, 0) << rest.output;
   EXPECT_NE(rest.output.find("resuming at step 130"), std::string::npos) << rest.output;
   EXPECT_NE(rest.output.find("reusing the encoded dataset"), std::string::npos) << rest.output;
+  EXPECT_NE(rest.output.find("train.csv: dropped 2 malformed or out-of-order rows"), std::string::npos) << rest.output;
 
   const std::string csv = read_file_bytes(dir / "full" / "train.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7) << csv;  // header + steps 50..300
