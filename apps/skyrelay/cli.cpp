@@ -78,8 +78,15 @@ int run_program(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
+    // One line, as every other error: the message, then where the options are explained.
+    std::string command = app.get_name();
+    for (const CLI::App* a = &app; !a->get_subcommands().empty();) {
+      a = a->get_subcommands().front();
+      command += " " + a->get_name();
+    }
+    spdlog::error("{}; `{} --help` lists the options", printable(e.what()), command);
+    return static_cast<int>(ExitCode::kUsage);
   } catch (const Error& e) {
     spdlog::error("{}", printable(e.what()));
     return static_cast<int>(e.code());

@@ -106,16 +106,14 @@ TEST_P(BadInputTest, FailsCleanly) {
   std::string line, error_line;
   int error_lines = 0;
   while (std::getline(lines, line))
-    if (line.find("[error]") != std::string::npos || c.exit_code == 1) {
+    if (line.find("[error]") != std::string::npos) {
       ++error_lines;
       if (error_line.empty()) error_line = line;
     }
-  if (c.exit_code != 1) {
-    EXPECT_EQ(error_lines, 1) << r.output;
-    // The error ends the output: no line of it runs on (an echoed newline) below it.
-    const std::string after = r.output.substr(r.output.find(error_line) + error_line.size());
-    EXPECT_EQ(after.find_first_not_of(" \n"), std::string::npos) << r.output;
-  }
+  EXPECT_EQ(error_lines, 1) << r.output;
+  // The error ends the output: no line of it runs on (an echoed newline, a usage hint) below it.
+  const std::string tail = r.output.substr(r.output.find(error_line) + error_line.size());
+  EXPECT_EQ(tail.find_first_not_of(" \n"), std::string::npos) << r.output;
   RecordProperty("exit_code", r.exit_code);
   RecordProperty("message", error_line);
   EXPECT_TRUE(std::regex_search(error_line, std::regex(c.message, std::regex::icase)))
@@ -136,8 +134,8 @@ const BadInput kCases[] = {
   {"UsageSeedBeyondToml", "csfub run --scenario {dir}/ok.toml --seed 18446744073709551616 --out {dir}/o.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '18446744073709551616'", {"o.csv"}},
   {"UsageThreadsTooMany", "--threads 100000 coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/cov.tif", 1, "--threads: expected 0 \\(one per core\\) to 1024 threads, got '100000'", {"cov.tif"}},
   {"UsageUnknownCommand", "--threads 1 bogus --out {dir}/x.tif", 1, "unknown command 'bogus'; `skyrelay --help` lists the commands", {"x.tif"}},
-  {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "no-such-flag", {}},
-  {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out", {}},
+  {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "The following argument was not expected: --no-such-flag; `skyrelay terrain info --help` lists the options$", {}},
+  {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out is required; `skyrelay coverage --help` lists the options$", {}},
   // ---- terrain prepare / info
   {"TerrainMissingDem", "terrain prepare --dem {dir}/nope.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "nope\\.tif", {"out.tif", "out.png", "out.json"}},
   {"TerrainUngeoreferencedDem", "terrain prepare --dem {dir}/nogeo.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "nogeo\\.tif.*georef", {"out.tif", "out.png", "out.json"}},
