@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/config.h"
 #include "core/error.h"
 #include "dataset/float16.h"
 #include "dataset/hdf5_file.h"
@@ -68,8 +69,11 @@ OfflineData read_offline_data(const std::filesystem::path& path, Progress* progr
     if (d.actions[i] >= 27) throw InputError(path.string() + ": actions[" + std::to_string(i) + "] = " +
                                              std::to_string(d.actions[i]) + ", expected 0..26");
     if (!std::isfinite(d.rewards[i]))
-      throw InputError(path.string() + ": rewards[" + std::to_string(i) + "] = " + std::to_string(d.rewards[i]) +
+      throw InputError(path.string() + ": rewards[" + std::to_string(i) + "] = " + config::number_text(d.rewards[i]) +
                        ", expected a finite number");
+    if (d.rewards[i] < 0.0f || d.rewards[i] > 1.0f)  // as the dataset writer checks
+      throw InputError(path.string() + ": rewards[" + std::to_string(i) + "] = " + config::number_text(d.rewards[i]) +
+                       ", expected 0..1 (the users served over the bound N*)");
   }
   d.observations.rows = n;
   d.observations.cols = dim;

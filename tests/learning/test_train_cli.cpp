@@ -223,6 +223,12 @@ TEST(TrainCli, BadInputFailsCleanly) {
     const float nan = std::nanf("");
     rewards.write_rows(4, 1, &nan);
     f.close();
+    fs::copy_file(data, dir / "big_reward.h5");
+    auto h = dataset::h5::File::open(dir / "big_reward.h5", true);
+    auto big = dataset::h5::Column::open(h, dataset::h5::ColumnSpec{"rewards", H5T_IEEE_F32LE, {}, 1, 0});
+    const float one_and_a_half = 1.5f;
+    big.write_rows(7, 1, &one_and_a_half);
+    h.close();
     fs::copy_file(data, dir / "nan_obs.h5");
     auto g = dataset::h5::File::open(dir / "nan_obs.h5", true);
     const dataset::h5::Id f16 = dataset::h5::float16_type();
@@ -258,6 +264,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
            " standardises to .*, beyond float16's range; fit the raw encoder on every row"},
       {"TrainDatasetNaN", "train --data " + (dir / "nan_reward.h5").string() + " --repr pca --steps 5 --out " +
            (dir / "x").string(), "nan_reward\\.h5: rewards\\[4\\] = nan, expected a finite number"},
+      {"TrainDatasetRewardBeyondOne", "train --data " + (dir / "big_reward.h5").string() + " --repr pca --steps 5 --out " +
+           (dir / "x").string(), "big_reward\\.h5: rewards\\[7\\] = 1\\.5, expected 0\\.\\.1 \\(the users served over the bound N\\*\\)"},
       {"TrainDatasetNaNObservation", "train --data " + (dir / "nan_obs.h5").string() + " --repr pca --steps 5 --out " +
            (dir / "x").string(), "nan_obs\\.h5: observations row 2, feature 9 is NaN, expected a finite number"},
       {"TrainEncoderLatentMismatch",
