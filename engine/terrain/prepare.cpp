@@ -32,7 +32,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kCacheKeyItem = "SKYRELAY_CACHE_KEY";
-
+/// The stack's content hash (grid and bands, TerrainStack::content_hash) as built: an
+/// output whose key matches is reused only if it still hashes to it (a stack edited in a
+/// GIS keeps its metadata).
+constexpr const char* kContentHashItem = "SKYRELAY_CONTENT_SHA256";
 /// Attribution of the files of the Ireland data folder, recognised by content (their
 /// SHA-256, as in its PROVENANCE.md), so that a renamed copy keeps its credit and another
 /// file under a shipped name gets none.
@@ -602,6 +605,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   md["SKYRELAY_LAND_FLOORED_AT_0_M"] = o.floor_land_at_sea_level ? "yes" : "no (--keep-negative-land)";
   spdlog::debug("terrain: {} ocean cells, {} cells without DEM", ocean, no_dem);
   validate_elevation_range(s, "terrain prepare: the fused DEM");
+  md[kContentHashItem] = s.content_hash();
   return s;
 }
 
@@ -666,8 +670,15 @@ PrepareResult prepare_terrain_cached(const PrepareOptions& options, const fs::pa
         const char* v = ds->GetMetadataItem(kCacheKeyItem);
         stored = v ? v : "";
       }
-      if (stored == plan.cache_key) {
-        r.stack = load_terrain_stack(tif_path);
+      if (stored != plan.cache_key) {
+        r.reason = stored.empty() ? tif_path.string() + " has no cache key"
+                                  : "cache key of " + tif_path.string() + " differs (an input or option changed)";
+      } else if (TerrainStack existing = load_terrain_stack(tif_path);
+                 existing.metadata.count(kContentHashItem) == 0 ||
+                 existing.metadata.at(kContentHashItem) != existing.content_hash()) {
+        r.reason = tif_path.string() + " has this run's cache key, but its bands were changed after it was written";
+      } else {
+        r.stack = std::move(existing);
         r.reused = true;
         r.reason = "reusing " + tif_path.string() + ": its cache key matches this run's inputs and options";
         if (const std::string problem = sidecar_problem(tif_path, plan.cache_key); !problem.empty()) {
@@ -679,8 +690,6 @@ PrepareResult prepare_terrain_cached(const PrepareOptions& options, const fs::pa
         }
         return r;
       }
-      r.reason = stored.empty() ? tif_path.string() + " has no cache key"
-                                : "cache key of " + tif_path.string() + " differs (an input or option changed)";
     } catch (const InputError& e) {
       r.reason = "existing output unreadable (" + std::string(e.what()) + ")";
     }

@@ -187,5 +187,26 @@ TEST(TerrainCache, LibraryReportsReuseAndRebuildsOnOptionChange) {
   EXPECT_TRUE(fs::exists(terrain_sidecar(out, ".png"))) << "a missing PNG is rewritten: " << d.reason;
 }
 
+TEST(TerrainCache, AnOutputWhoseBandsWereEditedIsRebuilt) {
+  // A stack edited in a GIS keeps its metadata, cache key included; its content hash no
+  // longer matches, so it is rebuilt rather than reused.
+  TinyWorld w;
+  w.add_dem("dem.tif", RasterSpec{}, [](int c, int) { return 1.0 * c; });
+  const fs::path out = w.dir / "t.tif";
+  const PrepareResult built = prepare_terrain_cached(w.options, out);
+  {
+    GDALDataset* ds = GDALDataset::FromHandle(GDALOpen(out.c_str(), GA_Update));
+    ASSERT_NE(ds, nullptr);
+    float raised = 500.0f;
+    ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 1, 1, 1, 1, &raised, 1, 1, GDT_Float32, 0, 0, nullptr), CE_None);
+    GDALClose(ds);
+  }
+  const PrepareResult again = prepare_terrain_cached(w.options, out);
+  EXPECT_FALSE(again.reused);
+  EXPECT_NE(again.reason.find("its bands were changed after it was written"), std::string::npos) << again.reason;
+  EXPECT_EQ(load_terrain_stack(out).content_hash(), built.stack.content_hash());
+  EXPECT_TRUE(prepare_terrain_cached(w.options, out).reused) << "the rebuilt output is reused";
+}
+
 }  // namespace
 }  // namespace skyrelay
