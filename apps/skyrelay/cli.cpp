@@ -2,8 +2,8 @@
 
 #include "commands.h"
 #include "core/atomic_file.h"
-#include "core/number.h"
 #include "core/parallel.h"
+#include "core/parse_text.h"
 #include "core/version.h"
 
 #include <unistd.h>

@@ -14,7 +14,7 @@
 #include "mpi_world.h"
 #include "coverage/batch.h"
 #include "core/atomic_file.h"
-#include "core/number.h"
+#include "core/parse_text.h"
 #include "coverage/coverage.h"
 #include "propagation/landcover_loss.h"
 #include "raycast/los_scene.h"

@@ -9,7 +9,7 @@
 
 #include "cli.h"
 #include "core/atomic_file.h"
-#include "core/number.h"
+#include "core/parse_text.h"
 #include "terrain/crs.h"
 #include "terrain/prepare.h"
 #include "terrain/render.h"
@@ -40,14 +40,10 @@ std::string format_extent(const PrepareOptions& o) {
 /// Parses "E0,N0,E1,N1" into the options' extent.
 void parse_extent(const std::string& text, PrepareOptions& o) {
   std::vector<double> v;
-  std::string_view rest = text;
-  for (;;) {  // every comma separates two numbers: "1,2,3,4," holds an empty fifth
-    const std::size_t comma = rest.find(',');
-    const std::optional<double> x = parse_decimal(rest.substr(0, comma));
+  for (const std::string_view field : split_fields(text, ',')) {  // "1,2,3,4," holds an empty fifth
+    const std::optional<double> x = parse_decimal(field);
     if (!x) throw InputError("--extent: expected four numbers 'E0,N0,E1,N1', got '" + text + "'");
     v.push_back(*x);
-    if (comma == std::string_view::npos) break;
-    rest.remove_prefix(comma + 1);
   }
   if (v.size() != 4) throw InputError("--extent: expected four numbers 'E0,N0,E1,N1', got '" + text + "'");
   for (double x : v) require_finite(x, "--extent");

@@ -14,7 +14,7 @@
 #include "core/error.h"
 #include "core/read_file.h"
 #include "core/hash.h"
-#include "core/number.h"
+#include "core/parse_text.h"
 #include "core/provenance.h"
 #include "core/version.h"
 #include "terrain/crs.h"
@@ -34,14 +34,8 @@ std::string trim(std::string_view s) {
 
 std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> out;
-  std::size_t start = 0;
-  while (true) {
-    const auto comma = line.find(',', start);
-    out.push_back(trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos
-                                                                                       : comma - start)));
-    if (comma == std::string::npos) return out;
-    start = comma + 1;
-  }
+  for (const std::string_view field : split_fields(line, ',')) out.push_back(trim(field));
+  return out;
 }
 
 /// Text of a double that reads back to the same value.
@@ -82,7 +76,8 @@ std::string bad_name_reason(const std::string& name) {
 }  // namespace
 
 std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, const TerrainStack& terrain) {
-  std::istringstream in(read_input_file(csv, "a sites CSV file"));
+  const std::string file_text = read_input_file(csv, "a sites CSV file");
+  std::istringstream in{std::string(without_utf8_bom(file_text))};
   const std::vector<std::string> known = {"name", "e_m", "n_m", "lon", "lat", "agl_m", "tx_power_dbm", "model"};
   std::map<std::string, std::size_t> col;  // column name -> index
   std::vector<std::string> header;
@@ -93,7 +88,6 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
   int line = 0, header_line = 0;
   while (std::getline(in, text)) {
     ++line;
-    if (line == 1 && text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark
     const std::string t = trim(text);
     if (t.empty() || t[0] == '#') continue;
     std::vector<std::string> cells = split_csv(t);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parse_text.h"
 #include "core/read_file.h"
 #include "propagation/validation.h"
 
@@ -61,7 +62,7 @@ double LandcoverLossTable::loss_for(int class_code) const {
 }
 
 LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_view source) {
-  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // a UTF-8 byte order mark, as spreadsheets write
+  text = without_utf8_bom(text);
   LandcoverLossTable table;
   std::array<bool, kLandClassCount> seen{};
   bool header = false;

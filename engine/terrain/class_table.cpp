@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/parse_text.h"
 #include "core/read_file.h"
 
 namespace skyrelay {
@@ -26,9 +27,8 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 LandClassTable load_land_class_table(const std::filesystem::path& csv) {
-  std::string text = read_input_file(csv, "a land-cover class table (CSV)");
-  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);  // a UTF-8 byte order mark, as spreadsheets write
-  std::istringstream in(text);
+  const std::string text = read_input_file(csv, "a land-cover class table (CSV)");
+  std::istringstream in{std::string(without_utf8_bom(text))};
   LandClassTable table;
   table.source = csv;
   std::string line;

@@ -17,7 +17,7 @@
 #include "core/error.h"
 #include "core/read_file.h"
 #include "core/hash.h"
-#include "core/number.h"
+#include "core/parse_text.h"
 #include "dataset/float16.h"
 #include "encoders/offline_data.h"
 #include "encoders/random.h"
@@ -112,13 +112,7 @@ std::string csv_row(long long step, const UpdateStats& s) {
 /// The step of a well-formed log row (a step, then five numbers, as csv_row writes them),
 /// or nullopt: a row cut short by a kill, or an edited one.
 std::optional<long long> row_step(std::string_view line) {
-  std::vector<std::string_view> fields;
-  for (std::size_t at = 0;;) {
-    const std::size_t comma = line.find(',', at);
-    fields.push_back(line.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at));
-    if (comma == std::string_view::npos) break;
-    at = comma + 1;
-  }
+  const std::vector<std::string_view> fields = split_fields(line, ',');
   if (fields.size() != 6) return std::nullopt;
   long long step = 0;
   const auto [end, ec] = std::from_chars(fields[0].data(), fields[0].data() + fields[0].size(), step);

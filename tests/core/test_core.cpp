@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "core/grid.h"
 #include "core/hash.h"
-#include "core/number.h"
+#include "core/parse_text.h"
 #include "core/units.h"
 #include "support/test_support.h"
 
@@ -44,6 +44,16 @@ TEST(Units, CurvatureDrop) {
   // 10 km with k = 4/3: 1e8 / (2 * 4/3 * R) = 5.886 m
   EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 1e8 / (2 * kStandardK * kEarthRadius_m), 1e-12);
   EXPECT_NEAR(curvature_drop_m(10'000.0, kStandardK), 5.886, 0.001);
+}
+
+TEST(ParseText, FieldsKeepEmptiesAndTheMarkIsDroppedOnlyAtTheStart) {
+  using V = std::vector<std::string_view>;
+  EXPECT_EQ(split_fields("a,,b", ','), (V{"a", "", "b"}));
+  EXPECT_EQ(split_fields("1,2,", ','), (V{"1", "2", ""}));
+  EXPECT_EQ(split_fields("", ','), (V{""}));
+  EXPECT_EQ(split_fields(" x ", ','), (V{" x "}));
+  EXPECT_EQ(without_utf8_bom("\xEF\xBB\xBF" "code,class"), "code,class");
+  EXPECT_EQ(without_utf8_bom("code\xEF\xBB\xBF"), "code\xEF\xBB\xBF");
 }
 
 TEST(ParseDecimal, TakesDecimalNumbersWholeAndNothingElse) {

@@ -1,10 +1,19 @@
 #pragma once
-// Strict decimal numbers from user text (CSV cells, command-line lists).
+// Reading user text (CSV files, command-line lists): a byte order mark, separated fields,
+// and strict decimal numbers.
 
 #include <optional>
 #include <string_view>
+#include <vector>
 
 namespace skyrelay {
+
+/// `text` less a leading UTF-8 byte order mark, as spreadsheets write one.
+[[nodiscard]] std::string_view without_utf8_bom(std::string_view text);
+
+/// The fields of `text` between each `separator`, as they are (no trimming): "a,,b" holds
+/// an empty second field and "1,2," an empty third; "" is one empty field.
+[[nodiscard]] std::vector<std::string_view> split_fields(std::string_view text, char separator);
 
 /// `text`, less spaces and tabs around it, as a decimal number: an optional sign, digits
 /// with an optional '.', an optional exponent ("-1.5e3"), or "inf"/"nan" (left to the

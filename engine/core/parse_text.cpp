@@ -1,9 +1,24 @@
-#include "core/number.h"
+#include "core/parse_text.h"
 
 #include <charconv>
 #include <system_error>
 
 namespace skyrelay {
+
+std::string_view without_utf8_bom(std::string_view text) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
+  return text;
+}
+
+std::vector<std::string_view> split_fields(std::string_view text, char separator) {
+  std::vector<std::string_view> fields;
+  for (;;) {
+    const std::size_t at = text.find(separator);
+    fields.push_back(text.substr(0, at));
+    if (at == std::string_view::npos) return fields;
+    text.remove_prefix(at + 1);
+  }
+}
 
 std::optional<double> parse_decimal(std::string_view text) {
   const std::size_t first = text.find_first_not_of(" \t");
