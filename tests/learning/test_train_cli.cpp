@@ -167,6 +167,16 @@ TEST(TrainCli, BadInputFailsCleanly) {
   for (const char* f : {"config.toml", "encoder.ckpt", "encoded.ckpt", "cql.ckpt"})
     fs::copy_file(dir / "good" / f, dir / "trunc" / f);
   fs::resize_file(dir / "trunc" / "cql.ckpt", fs::file_size(dir / "trunc" / "cql.ckpt") / 2);
+  // A stopped run whose config.toml was edited since (a CQL setting the checkpoint fixes).
+  fs::create_directories(dir / "edited");
+  for (const char* f : {"encoder.ckpt", "encoded.ckpt", "cql.ckpt"}) fs::copy_file(dir / "good" / f, dir / "edited" / f);
+  {
+    std::string text = read_file_bytes(dir / "good" / "config.toml");
+    const auto at = text.find("hidden_layers = 2");
+    ASSERT_NE(at, std::string::npos) << text;
+    text.replace(at, 17, "hidden_layers = 3");
+    std::ofstream(dir / "edited" / "config.toml") << text;
+  }
   const fs::path& base = learning_dir();
   const CommandResult small = run_skyrelay("--no-progress -q dataset --scenario " + (base / "synth.toml").string() +
                                            " --transitions 100 --episode-steps 50 --window-cells 16 --obs-cache " +
@@ -291,6 +301,9 @@ TEST(TrainCli, BadInputFailsCleanly) {
        "--seeds -2: expected a number of seeds 1\\.\\.1000 \\(0: the profile's\\)"},
       {"ExperimentSeedsTooMany", "experiment --seeds 100000000 --out " + (dir / "x").string(),
        "--seeds 100000000: expected a number of seeds 1\\.\\.1000 \\(0: the profile's\\)"},
+      {"TrainResumeEditedConfig", "train --resume " + (dir / "edited").string(),
+       "edited/config\\.toml: cql\\.hidden_layers = 3, but the run was trained to step 10 with cql\\.hidden_layers = "
+       "2; a resume continues the run's own config"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
