@@ -25,9 +25,11 @@ void run_train(TrainCommandOptions& o, CLI::App& cmd) {
   rl::TrainConfig c = o.config;
   rl::TrainRunOptions run = o.run;
   if (!o.resume.empty()) {
-    for (const char* name : {"--out", "--repr", "--latent", "--encoder-epochs", "--seed", "--encoder", "--beta-kl",
-                             "--alpha", "--lr", "--batch", "--hidden-units", "--td-loss"})
-      if (cmd.count(name)) throw InputError(std::string(name) + ": --resume continues the run's own config (only --data and --steps may be given)");
+    for (const CLI::Option* opt : cmd.get_options()) {
+      const std::string name = opt->get_name();
+      if (opt->count() && name != "--resume" && name != "--data" && name != "--steps" && name != "--stop-after-steps")
+        throw InputError(name + ": --resume continues the run's own config (only --data and --steps may be given)");
+    }
     c = rl::load_run_config(o.resume);
     if (cmd.count("--data")) c.data = std::filesystem::absolute(o.config.data).lexically_normal().string();
     if (cmd.count("--steps")) c.steps = o.config.steps;

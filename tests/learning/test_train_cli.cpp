@@ -304,6 +304,8 @@ TEST(TrainCli, BadInputFailsCleanly) {
       {"TrainResumeEditedConfig", "train --resume " + (dir / "edited").string(),
        "edited/config\\.toml: cql\\.hidden_layers = 3, but the run was trained to step 10 with cql\\.hidden_layers = "
        "2; a resume continues the run's own config"},
+      {"TrainResumeWithASetting", "train --resume " + (dir / "good").string() + " --log-interval 5",
+       "--log-interval: --resume continues the run's own config \\(only --data and --steps may be given\\)"},
       {"TrainResumeFewerSteps", "train --resume " + (dir / "good").string() + " --steps 5",
        "--steps 5: the run in .*good has done 10 steps already"},
   };
