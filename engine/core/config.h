@@ -309,19 +309,20 @@ class TomlWriter {
   std::ostringstream& o_;
 };
 
-/// Prints the keyed fields as "table.key = value" lines.
+/// Prints the keyed fields (or, with `every_field`, all of them) as "table.key = value" lines.
 class KeyWriter {
  public:
-  explicit KeyWriter(std::ostringstream& o) : o_(o) {}
+  explicit KeyWriter(std::ostringstream& o, bool every_field = false) : o_(o), every_(every_field) {}
   void table(const std::string& name) { prefix_ = name + "."; }
   void end() {}
   template <class T>
   void field(const std::string& key, const T& v, FieldUse use) {
-    if (use.cache_key) o_ << prefix_ << key << " = " << value_text(v) << "\n";
+    if (use.cache_key || every_) o_ << prefix_ << key << " = " << value_text(v) << "\n";
   }
 
  private:
   std::ostringstream& o_;
+  bool every_;
   std::string prefix_;
 };
 
@@ -361,6 +362,29 @@ std::string key_text(const C& config, const std::string& version) {
   KeyWriter writer(o);
   for_each_field(config, writer);
   return o.str();
+}
+
+/// A field whose value differs between two configs of one type: "table.key" and the
+/// value in each, as TOML text.
+struct FieldDifference {
+  std::string key, a, b;
+};
+
+/// The first field, in field-list order, in which `a` and `b` differ; none if none does.
+template <class C>
+std::optional<FieldDifference> first_difference(const C& a, const C& b) {
+  std::ostringstream oa, ob;
+  KeyWriter wa(oa, true), wb(ob, true);
+  for_each_field(a, wa);
+  for_each_field(b, wb);
+  std::istringstream la(oa.str()), lb(ob.str());
+  std::string x, y;
+  while (std::getline(la, x) && std::getline(lb, y)) {
+    if (x == y) continue;
+    const auto eq = x.find(" = ");
+    return FieldDifference{x.substr(0, eq), x.substr(eq + 3), y.substr(y.find(" = ") + 3)};
+  }
+  return std::nullopt;
 }
 
 }  // namespace skyrelay::config

@@ -218,12 +218,22 @@ ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOpt
   const fs::path prof = o.out / "profile.toml";
   if (!fs::exists(prof)) {
     write_file_atomic(prof, text);
-  } else if (read_text(prof) != text) {
+  } else if (const std::string found = read_text(prof); found != text) {
     // A run that stopped before its first output (a bad scenario, say) leaves only its
-    // profile: the next run may start over with another one.
-    if (!holds_no_work(o.out))
-      throw InputError(prof.string() + ": the folder holds another experiment's profile and its results; choose "
-                       "another --out");
+    // profile: the next run may start over with another one. A folder with results keeps
+    // its profile, unless the file differs only in layout or comments.
+    if (!holds_no_work(o.out)) {
+      ExperimentProfile theirs;
+      try {
+        config::parse_toml(theirs, found, prof.string());
+      } catch (const InputError& e) {
+        throw InputError(std::string(e.what()) + "; the folder holds an experiment's results under this profile: "
+                         "restore it, or choose another --out");
+      }
+      if (const auto d = config::first_difference(p, theirs))
+        throw InputError(prof.string() + ": the folder holds the results of another profile (" + d->key + " = " +
+                         d->b + " there, " + d->a + " here); choose another --out");
+    }
     write_file_atomic(prof, text);
   }
   prepare_dataset(p, o.out, progress, notify);

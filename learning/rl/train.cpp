@@ -159,30 +159,6 @@ void parse_accumulator(const std::string& text, UpdateStats& a, int& n, const st
     throw InputError(origin + ": checkpoint entry log_accumulator is malformed");
 }
 
-/// The first setting in which two resolved configs (both from train_config_toml, so their
-/// lines align) differ, as "section.key", with its value in each; empty when none does.
-struct ConfigDifference {
-  std::string key, ours, theirs;
-};
-std::optional<ConfigDifference> first_difference(const std::string& ours, const std::string& theirs) {
-  std::istringstream a(ours), b(theirs);
-  std::string la, lb, section;
-  while (std::getline(a, la)) {
-    if (!std::getline(b, lb)) lb.clear();
-    if (la.size() > 2 && la.front() == '[' && la.back() == ']') section = la.substr(1, la.size() - 2) + ".";
-    if (la == lb) continue;
-    const auto split = [](const std::string& line) {
-      const auto eq = line.find(" = ");
-      return eq == std::string::npos ? std::pair<std::string, std::string>{line, ""}
-                                     : std::pair<std::string, std::string>{line.substr(0, eq), line.substr(eq + 3)};
-    };
-    const auto [ka, va] = split(la);
-    const auto [kb, vb] = split(lb);
-    return ConfigDifference{section + ka, va, ka == kb ? vb : lb};
-  }
-  return std::nullopt;
-}
-
 }  // namespace
 
 TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* progress, const Notify& notify) {
@@ -234,9 +210,9 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     config::parse_toml(trained, resume_ckpt->meta("config_toml"), cql_path.string() + " (config_toml)");
     trained.data = c.data;
     trained.steps = c.steps;
-    if (const auto d = first_difference(train_config_toml(c), train_config_toml(trained)))
-      throw InputError(config_path.string() + ": " + d->key + " = " + d->ours + ", but the run was trained to step " +
-                       std::to_string(done) + " with " + d->key + " = " + d->theirs +
+    if (const auto d = config::first_difference(c, trained))
+      throw InputError(config_path.string() + ": " + d->key + " = " + d->a + ", but the run was trained to step " +
+                       std::to_string(done) + " with " + d->key + " = " + d->b +
                        "; a resume continues the run's own config (only --data and --steps may change): restore "
                        "it, or start a new run with --out");
     if (c.steps < done)

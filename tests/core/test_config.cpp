@@ -77,6 +77,30 @@ TEST(Config, KeyTextHoldsOnlyKeyedFields) {
   EXPECT_NE(config::key_text(other, "v"), config::key_text(c, "v"));
 }
 
+TEST(Config, FirstDifferenceNamesTheFirstFieldThatDiffers) {
+  ToyConfig a, b;
+  EXPECT_FALSE(config::first_difference(a, b).has_value());
+  b.count = 9;  // a plain field counts too
+  b.levels_m = {1.0};
+  const auto d = config::first_difference(a, b);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->key, "model.count");
+  EXPECT_EQ(d->a, "3");
+  EXPECT_EQ(d->b, "9");
+  a.count = 9;
+  const auto e = config::first_difference(a, b);
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->key, "model.levels_m");
+  EXPECT_EQ(e->a, "[10.0, 20.0]");
+  EXPECT_EQ(e->b, "[1.0]");
+  b.name = "x = y";  // a value holding " = " is split at the key's
+  a.levels_m = b.levels_m;
+  const auto f = config::first_difference(a, b);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->key, "name");
+  EXPECT_EQ(f->b, "\"x = y\"");
+}
+
 TEST(Config, BadInputNamesFileAndKey) {
   EXPECT_EQ(error_of("[model]\nrate = 1\n"), "toy.toml: unknown key 'model.rate'");
   EXPECT_EQ(error_of("colour = 1\n"), "toy.toml: unknown key 'colour'");

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -292,7 +293,9 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   EXPECT_NE(again.output.find("0 jobs run, 14 were done before"), std::string::npos) << again.output;
   const CommandResult other = run_skyrelay("--no-progress experiment --profile quick --out " + (dir / "one").string());
   EXPECT_EQ(other.exit_code, 2) << other.output;
-  EXPECT_NE(other.output.find("another experiment's profile and its results"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("profile.toml: the folder holds the results of another profile (name = \"tiny\" there, \"quick\" here)"),
+            std::string::npos)
+      << other.output;
   // A folder holding only the profile of a run that stopped before any output is taken
   // over by the next profile.
   fs::create_directories(dir / "stale" / "data");
@@ -306,7 +309,27 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   fs::create_directory_symlink(dir / "one" / "data", dir / "linked" / "data");
   const CommandResult linked = run_skyrelay(common + "--prepare --out " + (dir / "linked").string());
   EXPECT_EQ(linked.exit_code, 2) << linked.output;
-  EXPECT_NE(linked.output.find("another experiment's profile and its results"), std::string::npos) << linked.output;
+  EXPECT_NE(linked.output.find("the results of another profile (name = \"elsewhere\" there, "), std::string::npos)
+      << linked.output;
+  // A folder with results whose profile.toml was cut short: it says so, and keeps the file.
+  fs::create_directories(dir / "cut");
+  {
+    const std::string full = read_file_bytes(dir / "one" / "profile.toml");
+    std::ofstream(dir / "cut" / "profile.toml") << full.substr(0, full.find("seeds = ") + 6);
+  }
+  fs::create_directory_symlink(dir / "one" / "data", dir / "cut" / "data");
+  const std::string cut_text = read_file_bytes(dir / "cut" / "profile.toml");
+  const CommandResult cut = run_skyrelay(common + "--prepare --out " + (dir / "cut").string());
+  EXPECT_EQ(cut.exit_code, 2) << cut.output;
+  EXPECT_TRUE(std::regex_search(cut.output, std::regex("cut/profile\\.toml:[0-9]+:[0-9]+: .*; the folder holds an "
+                                                       "experiment's results under this profile: restore it")))
+      << cut.output;
+  EXPECT_EQ(read_file_bytes(dir / "cut" / "profile.toml"), cut_text);
+  // The same profile in another layout is the same experiment: the run goes on.
+  std::ofstream(dir / "one" / "profile.toml", std::ios::app) << "# a note\n";
+  const CommandResult noted = run_skyrelay(common + "--out " + (dir / "one").string());
+  EXPECT_EQ(noted.exit_code, 0) << noted.output;
+  EXPECT_NE(noted.output.find("0 jobs run, 14 were done before"), std::string::npos) << noted.output;
 
   // A report script that fails is a run failure (exit 3); bad --shard and evaluate
   // arguments are bad input.
