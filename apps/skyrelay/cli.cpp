@@ -214,6 +214,22 @@ const CLI::Validator& non_negative_integer() {
   return check;
 }
 
+const CLI::Validator& trajectory_seed() {
+  // A trajectory seed is a 64-bit value and goes into no config: every value of one is
+  // valid (a dataset's episodes draw theirs over the whole range).
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+        return !text.empty() && text.find_first_not_of("0123456789") == std::string::npos && r.ec == std::errc() &&
+                       r.ptr == text.data() + text.size()
+                   ? std::string()
+                   : "expected a whole number 0..18446744073709551615, got '" + text + "'";
+      },
+      "");
+  return check;
+}
+
 const CLI::Validator& thread_count() {
   static const CLI::Validator check(
       [](std::string& text) -> std::string {

@@ -82,6 +82,8 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 /// CLI11 check of a whole number >= 0 ("--seed: expected a whole number >= 0, got '-1'"),
 /// in place of CLI::NonNegativeNumber, whose message prints the whole double range.
 const CLI::Validator& non_negative_integer();
+/// A user-trajectory seed: a whole number 0..2^64-1 (such seeds are recorded in no TOML config).
+const CLI::Validator& trajectory_seed();
 /// CLI11 check of --threads: 0 (one per core) to parallel::kMaxThreads.
 const CLI::Validator& thread_count();
 

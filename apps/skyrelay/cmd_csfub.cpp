@@ -103,7 +103,7 @@ void add_run(CLI::App& parent) {
       "run", "Evaluate N*(t), p* and the feasibility class for every step of one seeded episode; write a CSV "
              "(t, N*, p*, class, user positions) and optionally the CS-FUB map PNG and a GeoJSON");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
-  cmd->add_option("--seed", o->seed, "User trajectory seed")->check(non_negative_integer());
+  cmd->add_option("--seed", o->seed, "User trajectory seed")->check(trajectory_seed());
   cmd->add_option("--steps", o->steps, "Steps to evaluate (-1: the scenario's uav.steps)");
   cmd->add_flag("--exact", o->exact, "Exact mode: fresh rays to the users' exact positions and per-step candidates");
   cmd->add_option("--cache", o->cache, "CS-FUB cache from 'csfub precompute' (default: compute it in memory)");
@@ -157,7 +157,7 @@ void add_breakdown(CLI::App& parent) {
                    "episodes, per episode and in total");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
   cmd->add_option("--episodes", o->episodes, "Number of episodes");
-  cmd->add_option("--seed", o->first_seed, "Seed of the first episode (then +1 per episode)")->check(non_negative_integer());
+  cmd->add_option("--seed", o->first_seed, "Seed of the first episode (then +1 per episode)")->check(trajectory_seed());
   cmd->add_option("--bs", o->bs, "Override the base-station position, 'E,N' in m (ITM)");
   cmd->add_option("--start-radius", o->start_radius_m, "Override users.start_radius_m, m (negative: keep the scenario's)");
   cmd->add_option("--png", o->png, "Also draw the breakdown as a figure (PNG)");
@@ -201,7 +201,7 @@ void add_tightness(CLI::App& parent) {
                    "altitudes), and what an adaptive refinement of P_t recovers, at what cost per step");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name")->capture_default_str();
   cmd->add_option("--episodes", o->episodes, "Episodes (user seeds --seed, --seed + 1, ...)")->capture_default_str();
-  cmd->add_option("--seed", o->first_seed, "Seed of the first episode")->check(non_negative_integer())->capture_default_str();
+  cmd->add_option("--seed", o->first_seed, "Seed of the first episode")->check(trajectory_seed())->capture_default_str();
   cmd->add_option("--every", o->every, "Evaluate every N-th step (the dense set costs 10-60 ms a step)")->capture_default_str();
   cmd->add_option("--steps", o->steps, "Steps per episode (-1: the scenario's)")->capture_default_str();
   cmd->add_option("--spacing", o->config.dense_spacing_m, "Dense set: site spacing, m")->capture_default_str();

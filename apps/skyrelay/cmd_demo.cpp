@@ -161,7 +161,7 @@ void add_demo_commands(CLI::App& root) {
   cmd->add_option("--out-dir", o->out_dir, "Folder for every output (created if missing)");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
   cmd->add_option("--data", o->data_dir, "Data folder (default: the data search path, see docs/terrain.md)");
-  cmd->add_option("--seed", o->seed, "User trajectory seed of the CS-FUB episode and figure")->check(non_negative_integer());
+  cmd->add_option("--seed", o->seed, "User trajectory seed of the CS-FUB episode and figure")->check(trajectory_seed());
   cmd->add_option("--episodes", o->breakdown_episodes, "Seeded episodes (1..N) of the reported breakdown (0: none)")
       ->check(non_negative_integer());
   cmd->add_option("--uav-agl", o->uav_agl_m, "UAV height above ground for the coverage raster, m");

@@ -61,7 +61,7 @@ void add_users(CLI::App& parent) {
       "users", "Generate the users' seeded random-waypoint trajectories over land and write them as CSV "
                "(t,time_s,user,e_m,n_m,z_m,lon_deg,lat_deg) and optionally GeoJSON");
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
-  cmd->add_option("--seed", o->seed, "Trajectory seed")->check(non_negative_integer());
+  cmd->add_option("--seed", o->seed, "Trajectory seed")->check(trajectory_seed());
   cmd->add_option("--steps", o->steps, "Steps to generate (-1: the scenario's uav.steps)");
   cmd->add_option("--out", o->out, "CSV output file")->required();
   cmd->add_option("--geojson", o->geojson, "GeoJSON output file (WGS 84 LineStrings, one per user)");
