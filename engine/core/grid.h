@@ -33,6 +33,13 @@ struct GridSpec {
   }
   /// Cell holding a point, or nullopt if the point lies outside the grid.
   [[nodiscard]] std::optional<CellIndex> cell_from_itm(double e_m, double n_m) const;
+  /// Whether a point lies in the hull of the cell centres (edges included): the part of the
+  /// grid that the LOS mesh, whose vertices are the cell centres, covers. The outermost
+  /// half-cell all round is outside it.
+  [[nodiscard]] bool within_centres(double e_m, double n_m) const {
+    const double h = 0.5 * cell_m;
+    return e_m >= west_m + h && e_m <= east_m() - h && n_m >= south_m() + h && n_m <= north_m - h;
+  }
   /// Continuous cell coordinates: (0.5, 0.5) is the centre of cell (0, 0).
   [[nodiscard]] double col_f(double e_m) const { return (e_m - west_m) / cell_m; }
   [[nodiscard]] double row_f(double n_m) const { return (north_m - n_m) / cell_m; }
@@ -43,5 +50,9 @@ struct GridSpec {
 
   friend bool operator==(const GridSpec&, const GridSpec&) = default;
 };
+
+/// "lies within half a cell of the terrain's edge, outside the LOS mesh, ... (E a-b, N c-d)":
+/// the end of an error for a position that is in the grid but not within_centres.
+[[nodiscard]] std::string outside_centres_text(const GridSpec& grid);
 
 }  // namespace skyrelay

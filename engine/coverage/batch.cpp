@@ -152,7 +152,21 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
       os << "(" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") lies outside the terrain (E "
          << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
          << terrain.grid.north_m << ")";
-      if (wgs84) os << " (are lon and lat swapped?)";
+      if (wgs84) {  // suggested only where the swapped pair lands on the terrain
+        const double lon = parse_number(cells[col.at("lon")], csv, line, col.at("lon"), "lon");
+        const double lat = parse_number(cells[col.at("lat")], csv, line, col.at("lat"), "lat");
+        if (std::abs(lon) <= 90) {
+          const Point2 swapped = wgs84->forward(lat, lon);
+          if (terrain.grid.cell_from_itm(swapped.e_m, swapped.n_m)) os << " (are lon and lat swapped?)";
+        }
+      }
+      bad_cell(csv, line, pc, header[pc], os.str());
+    }
+    if (!terrain.grid.within_centres(s.tx_itm.e_m, s.tx_itm.n_m)) {
+      const std::size_t pc = wgs84 ? col.at("lon") : col.at("e_m");
+      std::ostringstream os;
+      os.precision(10);
+      os << "site at (" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") " << outside_centres_text(terrain.grid);
       bad_cell(csv, line, pc, header[pc], os.str());
     }
     const std::size_t ca = col.at("agl_m");

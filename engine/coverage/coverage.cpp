@@ -39,6 +39,11 @@ void validate_coverage_options(const CoverageOptions& o, const TerrainStack& ter
        << terrain.grid.north_m << ")";
     throw InputError(os.str());
   }
+  if (!terrain.grid.within_centres(o.tx_itm.e_m, o.tx_itm.n_m)) {
+    os.precision(10);
+    os << "transmitter (" << o.tx_itm.e_m << ", " << o.tx_itm.n_m << ") " << outside_centres_text(terrain.grid);
+    throw InputError(os.str());
+  }
   validate_terminal_heights(o.tx_agl_m, o.rx_agl_m);
   if (std::isnan(o.radius_m) || o.radius_m < 0.0) {
     os << "coverage radius " << o.radius_m << " m: expected a radius >= 0 m (inf: the whole grid)";

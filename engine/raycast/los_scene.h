@@ -57,7 +57,9 @@ struct Segment {
 /// float32. The mesh is a sheet over the hull of the cell centres: points outside the
 /// grid are allowed, and a segment meets terrain only where it passes over that hull
 /// (a segment that stays below the sheet without crossing it is not blocked either, so
-/// place terminals on or above the surface).
+/// place terminals on or above the surface). The grid's outermost half-cell lies off the
+/// sheet, so the commands refuse transmitters, sites and scenario regions there
+/// (GridSpec::within_centres).
 class LosScene {
  public:
   /// Builds the mesh and its BVH (about 0.2-0.4 s for the 1200 x 950 Ireland grid).

@@ -238,6 +238,14 @@ GridSpec region_grid(const Scenario& s, const TerrainStack& terrain) {
                      num(north - s.region.height_m) + "-" + num(north) + " lies outside the terrain (E " +
                      num(tg.west_m) + "-" + num(tg.east_m()) + ", N " + num(tg.south_m()) + "-" +
                      num(tg.north_m) + ")");
+  // The LOS mesh joins the cell centres, so positions in the terrain's outermost half-cell
+  // lie off it; a region on cell edges keeps clear of them one cell in.
+  if (fc0 < 1 || fr0 < 1 || fc0 + fnc > tg.cols - 1 || fr0 + fnr > tg.rows - 1)
+    throw InputError(origin + ": region E " + num(west) + "-" + num(west + s.region.width_m) + ", N " +
+                     num(north - s.region.height_m) + "-" + num(north) + " reaches the terrain's outermost cells; " +
+                     "the LOS mesh joins the cell centres, so keep the region one cell inside the terrain (E " +
+                     num(tg.west_m + tg.cell_m) + "-" + num(tg.east_m() - tg.cell_m) + ", N " +
+                     num(tg.south_m() + tg.cell_m) + "-" + num(tg.north_m - tg.cell_m) + ")");
   GridSpec g;
   g.cell_m = tg.cell_m;
   g.west_m = tg.west_m + fc0 * tg.cell_m;

@@ -70,6 +70,9 @@ void build_inputs(const fs::path& dir) {
              "[region]\ncentre_e_m = 400000.0\ncentre_n_m = 900000.0\nwidth_m = 8000.0\nheight_m = 8000.0\n"
              "[bs]\ne_m = 400000.0\nn_m = 900000.0\n[terrain]\nstack = \"flat.tif\"\n");
   write_text(dir / "water.toml", base + "[terrain]\nstack = \"water.tif\"\n");
+  write_text(dir / "edge.toml",  // the region's west edge is the terrain's
+             "[region]\ncentre_e_m = 564000.0\ncentre_n_m = 692000.0\nwidth_m = 8000.0\nheight_m = 8000.0\n"
+             "[bs]\ne_m = 564000.0\nn_m = 692000.0\n[terrain]\nstack = \"flat.tif\"\n");
   write_text(dir / "auto_far.toml", "[region]\ncentre_e_m = 100000.0\ncentre_n_m = 100000.0\n"
                                     "[bs]\ne_m = 100000.0\nn_m = 100000.0\n");  // terrain.stack = "auto"
   write_text(dir / "syntax.toml", "[region\ncentre_e_m = 1\n");
@@ -77,6 +80,7 @@ void build_inputs(const fs::path& dir) {
   // Sites files of `coverage batch` on flat.tif.
   write_text(dir / "sites_nan.csv", "name,e_m,n_m,agl_m\na,568000,692000,abc\n");
   write_text(dir / "sites_outside.csv", "name,e_m,n_m,agl_m\na,100,100,30\n");
+  write_text(dir / "sites_edge.csv", "name,e_m,n_m,agl_m\na,568000,692000,30\nb,575900,692000,30\n");
   write_text(dir / "sites_dup.csv", "name,e_m,n_m,agl_m\na,568000,692000,30\na,566000,690000,30\n");
   write_text(dir / "sites_column.csv", "name,e_m,n_m,agl_m,height\na,568000,692000,30,5\n");
 }
@@ -130,8 +134,9 @@ TEST_P(BadInputTest, FailsCleanly) {
 // clang-format off
 const BadInput kCases[] = {
   // ---- usage (exit 1)
-  {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '-1'", {"users.csv"}},
-  {"UsageSeedBeyondToml", "csfub run --scenario {dir}/ok.toml --seed 18446744073709551616 --out {dir}/o.csv", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '18446744073709551616'", {"o.csv"}},
+  {"UsageNegativeSeed", "scenario users --scenario {dir}/ok.toml --seed -1 --out {dir}/users.csv", 1, "--seed: expected a whole number 0\\.\\.18446744073709551615, got '-1'", {"users.csv"}},
+  {"UsageTrajectorySeedBeyond64Bits", "csfub run --scenario {dir}/ok.toml --seed 18446744073709551616 --out {dir}/o.csv", 1, "--seed: expected a whole number 0\\.\\.18446744073709551615, got '18446744073709551616'", {"o.csv"}},
+  {"UsageSeedBeyondToml", "dataset --scenario {dir}/ok.toml --seed 9223372036854775808 --transitions 10 --out {dir}/d.h5", 1, "--seed: expected a whole number 0\\.\\.9223372036854775807, got '9223372036854775808'", {"d.h5"}},
   {"UsageThreadsTooMany", "--threads 100000 coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/cov.tif", 1, "--threads: expected 0 \\(one per core\\) to 1024 threads, got '100000'", {"cov.tif"}},
   {"UsageUnknownCommand", "--threads 1 bogus --out {dir}/x.tif", 1, "unknown command 'bogus'; `skyrelay --help` lists the commands", {"x.tif"}},
   {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "The following argument was not expected: --no-such-flag; `skyrelay terrain info --help` lists the options$", {}},
@@ -177,8 +182,10 @@ const BadInput kCases[] = {
   {"TerrainInfoNodataVoid", "terrain info {dir}/nan.tif", 2, "nan\\.tif.*(nan|nodata|void)", {}},
   // ---- coverage
   {"CoverageTerrainMissing", "coverage --terrain {dir}/nope.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nope\\.tif", {"cov.tif"}},
+  {"CoverageTxOffTheMesh", "coverage --terrain {dir}/flat.tif --tx 560100,692000 --out {dir}/cov.tif", 2, "transmitter \\(560100, 692000\\) lies within half a cell of the terrain's edge, outside the LOS mesh, which joins the cell centres \\(E 560200-575800, N 684200-699800\\)", {"cov.tif"}},
   {"CoverageTxOutsideTerrain", "coverage --terrain {dir}/flat.tif --tx 100,100 --out {dir}/cov.tif --png {dir}/cov.png", 2, "outside", {"cov.tif", "cov.png"}},
-  {"CoverageTxLonLatSwapped", "coverage --terrain {dir}/flat.tif --tx-lonlat 53.5,-8 --out {dir}/cov.tif", 2, "--tx-lonlat 53\\.5,-8 \\(lon, lat\\) lies outside the terrain .*flat\\.tif \\(is it LON,LAT, not LAT,LON\\?\\)", {"cov.tif"}},
+  {"CoverageTxLonLatSwapped", "coverage --terrain {dir}/flat.tif --tx-lonlat 52.98,-8.48 --out {dir}/cov.tif", 2, "--tx-lonlat 52\\.98,-8\\.48 \\(lon, lat\\) lies outside the terrain .*flat\\.tif \\(is it LON,LAT, not LAT,LON\\?\\)$", {"cov.tif"}},
+  {"CoverageTxLonLatOutside", "coverage --terrain {dir}/flat.tif --tx-lonlat -6.26,53.35 --out {dir}/cov.tif", 2, "--tx-lonlat -6\\.26,53\\.35 \\(lon, lat\\) lies outside the terrain .*flat\\.tif$", {"cov.tif"}},
   {"CoverageTxHeightNaN", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl nan --out {dir}/cov.tif", 2, "nan|finite", {"cov.tif"}},
   {"CoverageTxInsideGround", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl -10 --out {dir}/cov.tif", 2, "ground|agl|>= 0", {"cov.tif"}},
   {"CoverageTxTooHigh", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --tx-agl 1e12 --out {dir}/cov.tif", 2, "transmitter height 1e\\+12 m AGL: expected a finite height in 0\\.\\.10000 m", {"cov.tif"}},
@@ -194,6 +201,7 @@ const BadInput kCases[] = {
   {"CoverageUngeoreferencedTerrain", "coverage --terrain {dir}/nogeo.tif --tx 568000,692000 --out {dir}/cov.tif", 2, "nogeo\\.tif", {"cov.tif"}},
   // ---- coverage batch
   {"BatchSitesNotANumber", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_nan.csv --out {dir}/batch", 2, "sites_nan\\.csv:2: column 4 'agl_m': expected a decimal number, got 'abc'", {"batch"}},
+  {"BatchSiteOffTheMesh", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_edge.csv --out {dir}/batch", 2, "sites_edge\\.csv:3: column 2 'e_m': site at \\(575900, 692000\\) lies within half a cell of the terrain's edge, outside the LOS mesh, which joins the cell centres \\(E 560200-575800, N 684200-699800\\)", {"batch"}},
   {"BatchSiteOutsideTerrain", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_outside.csv --out {dir}/batch", 2, "sites_outside\\.csv:2: column 2 'e_m': site at \\(100, 100\\) lies outside the terrain", {"batch"}},
   {"BatchSitesDuplicateName", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_dup.csv --out {dir}/batch", 2, "sites_dup\\.csv:3: column 1 'name': site name 'a' given twice", {"batch"}},
   {"BatchSitesUnknownColumn", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_column.csv --out {dir}/batch", 2, "sites_column\\.csv:1: column 5 'height': unknown column", {"batch"}},
@@ -212,6 +220,7 @@ const BadInput kCases[] = {
   {"ScenarioNaN", "scenario show {dir}/nan.toml", 2, "min_agl_m", {}},
   {"ScenarioInfinity", "scenario show {dir}/inf.toml", 2, "freq_ghz", {}},
   {"ScenarioAltitudesInverted", "scenario show {dir}/inverted.toml", 2, "agl", {}},
+  {"ScenarioRegionAtTheTerrainEdge", "scenario users --scenario {dir}/edge.toml --out {dir}/users.csv", 2, "edge\\.toml: region E 560000\\.0-568000\\.0, N 688000\\.0-696000\\.0 reaches the terrain's outermost cells; the LOS mesh joins the cell centres, so keep the region one cell inside the terrain \\(E 560400\\.0-575600\\.0, N 684400\\.0-699600\\.0\\)", {"users.csv"}},
   {"ScenarioRegionOutsideTerrain", "scenario users --scenario {dir}/outside.toml --out {dir}/users.csv", 2, "outside|region", {"users.csv"}},
   {"ScenarioAutoTerrainOutsideData", "scenario users --scenario {dir}/auto_far.toml --out {dir}/users.csv", 2, "auto_far\\.toml: terrain\\.stack = \"auto\" \\(the region and terrain\\.margin_m\\): extent .* lies outside all DEM data", {"users.csv"}},
   {"ScenarioUsersSameOutputTwice", "scenario users --scenario {dir}/ok.toml --steps 3 --out {dir}/users.csv --geojson {dir}/users.csv", 2, "--geojson .*users\\.csv: the same file as --out", {"users.csv"}},

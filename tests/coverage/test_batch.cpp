@@ -125,7 +125,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,nan\n", ":2: column 4 'agl_m': expected a finite number"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,-3\n", ":2: column 4 'agl_m': expected a height >= 0 m"},
         BadSites{"name,e_m,n_m,agl_m\na,1,2,30\n", ":2: column 2 'e_m': site at \\(1, 2\\) lies outside the terrain"},
-        BadSites{"name,lon,lat,agl_m\na,53.5,-8,30\n", ":2: column 2 'lon': site at lon, lat \\(53.5, -8\\), \\(.*\\) lies outside the terrain .* \\(are lon and lat swapped\\?\\)"},
+        BadSites{"name,lon,lat,agl_m\na,53.87,-9.37,30\n", ":2: column 2 'lon': site at lon, lat \\(53.87, -9.37\\), \\(.*\\) lies outside the terrain .* \\(are lon and lat swapped\\?\\)"},
+        // Outside, but not swapped: no hint.
+        BadSites{"name,lon,lat,agl_m\na,-6.26,53.35,30\n", ":2: column 2 'lon': site at lon, lat \\(-6.26, 53.35\\), \\(.*\\) lies outside the terrain \\(E 500000-519200, N 784000-800000\\)$"},
+        // In the grid, but in its outermost half-cell, off the LOS mesh.
+        BadSites{"name,e_m,n_m,agl_m\na,519100,792000,30\n", ":2: column 2 'e_m': site at \\(519100, 792000\\) lies within half a cell of the terrain's edge, outside the LOS mesh"},
         BadSites{"name,lon,lat,agl_m\na,-8,93.5,30\n", ":2: column 3 'lat': expected degrees in -90..90, got '93.5'"},
         BadSites{"name,lon,lat,agl_m\na,-188,53,30\n", ":2: column 2 'lon': expected degrees in -180..180, got '-188'"},
         BadSites{"name,e_m,n_m,agl_m\na,505000,795000,30\na,506000,795000,30\n", ":3: column 1 'name': site name 'a' given twice"},
