@@ -164,7 +164,8 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   link << fixed(co.budget.freq_ghz, 3) << " GHz, " << fixed(co.budget.tx_power_dbm, 1) << " dBm, gains "
        << fixed(co.budget.tx_gain_dbi, 1) << " / " << fixed(co.budget.rx_gain_dbi, 1) << " dBi;  TX "
        << fixed(co.tx_agl_m, 1) << " m, RX " << fixed(co.rx_agl_m, 1) << " m above ground;  model "
-       << obstruction_model_name(co.model.model) << ";  radius " << fixed(co.radius_m / 1e3, 1) << " km";
+       << obstruction_model_name(co.model.model) << ";  "
+     << (std::isinf(co.radius_m) ? std::string("whole grid") : "radius " + fixed(co.radius_m / 1e3, 1) + " km");
   text(page, link.str(), cv::Point(pad, 64), 0.45, kInk, 1);
 
   // Colour bar, top = rssi_max.
