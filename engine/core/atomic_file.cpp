@@ -4,8 +4,11 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <system_error>
 
@@ -32,6 +35,60 @@ void remove_stale_temporaries(const fs::path& final_path) {
 }
 
 namespace {
+
+// Temporary files open at this moment, so that an interrupt (Ctrl-C, SIGTERM, a closed
+// terminal) removes them before the process ends. The signal handler may only read
+// plain memory and call async-signal-safe functions, so each path is copied into a fixed
+// slot; beyond kSlots open at once, a temporary file is left to the next run's
+// remove_stale_temporaries.
+struct TempSlot {
+  std::atomic<bool> taken{false};
+  std::atomic<bool> live{false};
+  char path[4096];
+};
+std::array<TempSlot, 64> g_temp_slots;
+
+extern "C" void remove_temporaries_and_reraise(int sig) {
+  for (TempSlot& s : g_temp_slots)
+    if (s.live.load(std::memory_order_acquire)) ::unlink(s.path);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void install_interrupt_cleanup() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+      struct sigaction old {};
+      if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;  // keep a caller's own
+      struct sigaction sa {};
+      sa.sa_handler = remove_temporaries_and_reraise;
+      sigemptyset(&sa.sa_mask);
+      ::sigaction(sig, &sa, nullptr);
+    }
+  });
+}
+
+int claim_temp_slot(const fs::path& temp) {
+  std::error_code ec;
+  const std::string p = fs::absolute(temp, ec).string();
+  if (ec || p.size() >= sizeof(TempSlot::path)) return -1;
+  for (std::size_t i = 0; i < g_temp_slots.size(); ++i) {
+    bool free = false;
+    TempSlot& s = g_temp_slots[i];
+    if (!s.taken.compare_exchange_strong(free, true, std::memory_order_acq_rel)) continue;
+    std::memcpy(s.path, p.c_str(), p.size() + 1);
+    s.live.store(true, std::memory_order_release);
+    return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void release_temp_slot(int i) {
+  if (i < 0) return;
+  g_temp_slots[static_cast<std::size_t>(i)].live.store(false, std::memory_order_release);
+  g_temp_slots[static_cast<std::size_t>(i)].taken.store(false, std::memory_order_release);
+}
 
 void fsync_path(const fs::path& p, int flags) {
   const int fd = ::open(p.c_str(), flags);
@@ -77,6 +134,8 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
   temp_ = final_;
   temp_ += ".tmp-" + std::to_string(::getpid());
   fs::remove(temp_, ec);
+  install_interrupt_cleanup();
+  slot_ = claim_temp_slot(temp_);
 }
 
 AtomicOutput::~AtomicOutput() {
@@ -84,6 +143,7 @@ AtomicOutput::~AtomicOutput() {
     std::error_code ec;
     fs::remove(temp_, ec);
   }
+  release_temp_slot(slot_);
 }
 
 void AtomicOutput::commit() {
@@ -96,6 +156,8 @@ void AtomicOutput::commit() {
     throw RunError(final_.string() + ": cannot rename temporary output: " + ec.message());
   }
   committed_ = true;
+  release_temp_slot(slot_);
+  slot_ = -1;
   fs::path dir = final_.parent_path();
   fsync_path(dir.empty() ? fs::path(".") : dir, O_RDONLY | O_DIRECTORY);
 }

@@ -16,7 +16,9 @@ namespace skyrelay {
 /// writable, and throws InputError naming it otherwise. It also removes temporary files
 /// of the same target left by processes that no longer exist (killed runs). A symbolic
 /// link is written through (final_path() is then its target); a device, pipe or socket
-/// is refused with InputError.
+/// is refused with InputError. An interrupt (SIGINT, SIGTERM, SIGHUP, where the program
+/// left their default action) removes the temporary files open at the time, then ends
+/// the process as the signal would have.
 class AtomicOutput {
  public:
   explicit AtomicOutput(std::filesystem::path final_path);
@@ -34,6 +36,7 @@ class AtomicOutput {
   std::filesystem::path final_;
   std::filesystem::path temp_;
   bool committed_ = false;
+  int slot_ = -1;  ///< its entry in the interrupt cleanup list, -1 if none
 };
 
 /// Removes the "<final>.tmp-<pid>" files of `final_path` whose process no longer exists

@@ -1,4 +1,8 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <fstream>
@@ -98,6 +102,28 @@ TEST(AtomicOutput, CommitRenamesAndAbandonLeavesNothing) {
   in >> s;
   EXPECT_EQ(s, "hello");
   EXPECT_EQ(test::list_dir(dir.path()).size(), 1u);
+}
+
+TEST(AtomicOutput, AnInterruptRemovesTheOpenTemporaryFiles) {
+  test::TempDir dir;
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {  // a run interrupted while it writes two outputs, one already done
+      write_file_atomic(dir / "done.bin", std::string("done"));
+      AtomicOutput a(dir / "a.bin"), b(dir / "b.bin");
+      std::ofstream(a.temp_path()) << "partial";
+      std::ofstream(b.temp_path()) << "partial";
+      ::raise(sig);
+      ::_exit(0);  // not reached: the signal ends the process
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << "status " << status;
+    const auto left = test::list_dir(dir.path());
+    ASSERT_EQ(left.size(), 1u) << "temporary files left after signal " << sig;
+    EXPECT_EQ(left[0], "done.bin");
+  }
 }
 
 TEST(AtomicOutput, MissingDirectoryIsInputError) {
