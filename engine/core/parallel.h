@@ -62,9 +62,13 @@ inline constexpr int kMaxThreads = 1024;
 /// releases the region's wait node, which lies in TBB's frames on the calling thread's
 /// stack. The calling thread wakes inside libtbb, where TSan sees no edge, and reuses
 /// those bytes in its next frames (a later loop body at that depth), so TSan would pair
-/// the two. These accesses are TBB's, not skyrelay's: a thread ignores its own accesses
-/// from the end of each task until it enters its next task or ends a region it started.
-/// Every access of a loop body, and of the caller before and after its loops, is checked.
+/// the two. The same holds before a task: a thread that starts a region (or waits in one,
+/// inside a task of an outer region) runs the prologue of the tasks it takes, its own or
+/// stolen ones, and those write the stolen region's nodes on another thread's stack.
+/// These accesses are TBB's, not skyrelay's: a thread ignores its own accesses whenever
+/// it is in TBB's code, from the fork edge or the end of a task until it enters its next
+/// task or ends the region it started. Every access of a loop body, and of the caller
+/// before and after its loops, is checked.
 class RegionSync {
  public:
   class Leave {
@@ -104,10 +108,14 @@ class RegionSync {
     };
   }
 
-  /// The fork edge: everything this thread did so far happens before every task.
+  /// The fork edge: everything this thread did so far happens before every task. Call it
+  /// just before the TBB call: from here until a task enters (or the region ends), this
+  /// thread's accesses are TBB's and are not checked.
   void fork() {
 #if defined(SKYRELAY_TSAN)
     __tsan_release(&fork_);
+    asm volatile("" ::: "memory");  // no access of the caller's may move below the edge
+    between_tasks(true);
 #endif
   }
 
