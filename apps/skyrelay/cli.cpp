@@ -193,9 +193,10 @@ void require_usable_outputs(const std::vector<FileFlag>& outputs, const std::vec
 }
 
 namespace {
-/// "" when `text` is a whole number in lo..hi, written in decimal digits alone.
-bool whole_number_within(const std::string& text, std::int64_t lo, std::int64_t hi) {
-  std::int64_t v = 0;
+/// Whether `text` is a whole number in lo..hi, written in decimal digits alone.
+template <class Int>
+bool whole_number_within(const std::string& text, Int lo, Int hi) {
+  Int v = 0;
   const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
   return !text.empty() && text.find_first_not_of("0123456789") == std::string::npos && r.ec == std::errc() &&
          r.ptr == text.data() + text.size() && v >= lo && v <= hi;
@@ -206,7 +207,7 @@ const CLI::Validator& non_negative_integer() {
   // The bound is TOML's largest integer: every value is recorded in a config or profile.
   static const CLI::Validator check(
       [](std::string& text) -> std::string {
-        return whole_number_within(text, 0, std::numeric_limits<std::int64_t>::max())
+        return whole_number_within<std::int64_t>(text, 0, std::numeric_limits<std::int64_t>::max())
                    ? std::string()
                    : "expected a whole number 0..9223372036854775807, got '" + text + "'";
       },
@@ -219,10 +220,7 @@ const CLI::Validator& trajectory_seed() {
   // valid (a dataset's episodes draw theirs over the whole range).
   static const CLI::Validator check(
       [](std::string& text) -> std::string {
-        std::uint64_t v = 0;
-        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-        return !text.empty() && text.find_first_not_of("0123456789") == std::string::npos && r.ec == std::errc() &&
-                       r.ptr == text.data() + text.size()
+        return whole_number_within<std::uint64_t>(text, 0, std::numeric_limits<std::uint64_t>::max())
                    ? std::string()
                    : "expected a whole number 0..18446744073709551615, got '" + text + "'";
       },
@@ -233,7 +231,7 @@ const CLI::Validator& trajectory_seed() {
 const CLI::Validator& thread_count() {
   static const CLI::Validator check(
       [](std::string& text) -> std::string {
-        return whole_number_within(text, 0, parallel::kMaxThreads)
+        return whole_number_within<std::int64_t>(text, 0, parallel::kMaxThreads)
                    ? std::string()
                    : "expected 0 (one per core) to " + std::to_string(parallel::kMaxThreads) + " threads, got '" + text + "'";
       },

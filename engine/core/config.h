@@ -27,6 +27,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -309,20 +310,34 @@ class TomlWriter {
   std::ostringstream& o_;
 };
 
-/// Prints the keyed fields (or, with `every_field`, all of them) as "table.key = value" lines.
+/// Prints the keyed fields as "table.key = value" lines.
 class KeyWriter {
  public:
-  explicit KeyWriter(std::ostringstream& o, bool every_field = false) : o_(o), every_(every_field) {}
+  explicit KeyWriter(std::ostringstream& o) : o_(o) {}
   void table(const std::string& name) { prefix_ = name + "."; }
   void end() {}
   template <class T>
   void field(const std::string& key, const T& v, FieldUse use) {
-    if (use.cache_key || every_) o_ << prefix_ << key << " = " << value_text(v) << "\n";
+    if (use.cache_key) o_ << prefix_ << key << " = " << value_text(v) << "\n";
   }
 
  private:
   std::ostringstream& o_;
-  bool every_;
+  std::string prefix_;
+};
+
+/// Lists every field as ("table.key", value as TOML text), in field-list order.
+class FieldLister {
+ public:
+  std::vector<std::pair<std::string, std::string>> fields;
+  void table(const std::string& name) { prefix_ = name + "."; }
+  void end() {}
+  template <class T>
+  void field(const std::string& key, const T& v, FieldUse) {
+    fields.emplace_back(prefix_ + key, value_text(v));
+  }
+
+ private:
   std::string prefix_;
 };
 
@@ -373,17 +388,12 @@ struct FieldDifference {
 /// The first field, in field-list order, in which `a` and `b` differ; none if none does.
 template <class C>
 std::optional<FieldDifference> first_difference(const C& a, const C& b) {
-  std::ostringstream oa, ob;
-  KeyWriter wa(oa, true), wb(ob, true);
-  for_each_field(a, wa);
-  for_each_field(b, wb);
-  std::istringstream la(oa.str()), lb(ob.str());
-  std::string x, y;
-  while (std::getline(la, x) && std::getline(lb, y)) {
-    if (x == y) continue;
-    const auto eq = x.find(" = ");
-    return FieldDifference{x.substr(0, eq), x.substr(eq + 3), y.substr(y.find(" = ") + 3)};
-  }
+  FieldLister la, lb;
+  for_each_field(a, la);
+  for_each_field(b, lb);
+  for (std::size_t i = 0; i < la.fields.size(); ++i)  // one type, so one list of fields
+    if (la.fields[i].second != lb.fields[i].second)
+      return FieldDifference{la.fields[i].first, la.fields[i].second, lb.fields[i].second};
   return std::nullopt;
 }
 
