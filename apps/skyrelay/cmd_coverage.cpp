@@ -92,17 +92,12 @@ void run_coverage(const CoverageState& st) {
     options.tx_itm = {e, n};
   } else {
     const auto [lon, lat] = parse_pair(st.tx_lonlat, "--tx-lonlat");
-    options.tx_itm = stack_from_wgs84(terrain, lon, lat);
-    if (!terrain.grid.cell_from_itm(options.tx_itm.e_m, options.tx_itm.n_m)) {
-      // The hint only where the swapped pair lands on the terrain.
-      bool swapped_inside = false;
-      if (std::abs(lon) <= 90 && std::abs(lat) <= 180) {
-        const Point2 sw = stack_from_wgs84(terrain, lat, lon);
-        swapped_inside = terrain.grid.cell_from_itm(sw.e_m, sw.n_m).has_value();
-      }
+    const Wgs84Transform to_stack = Wgs84Transform::for_stack(terrain);
+    options.tx_itm = to_stack.forward(lon, lat);
+    if (!terrain.grid.cell_from_itm(options.tx_itm.e_m, options.tx_itm.n_m))
       throw InputError("--tx-lonlat " + st.tx_lonlat + " (lon, lat) lies outside the terrain " + st.terrain +
-                       (swapped_inside ? " (is it LON,LAT, not LAT,LON?)" : ""));
-    }
+                       (lands_on_grid_swapped(to_stack, terrain.grid, lon, lat) ? " (is it LON,LAT, not LAT,LON?)"
+                                                                                : ""));
   }
   validate_coverage_options(options, terrain);
 

@@ -131,9 +131,10 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
     s.name = cells[ci];
     if (const std::string why = bad_name_reason(s.name); !why.empty()) bad_cell(csv, line, ci, "name", why);
     if (!names.insert(s.name).second) bad_cell(csv, line, ci, "name", "site name '" + s.name + "' given twice");
+    double lon = 0.0, lat = 0.0;
     if (wgs84) {
-      const double lon = parse_number(cells[col.at("lon")], csv, line, col.at("lon"), "lon");
-      const double lat = parse_number(cells[col.at("lat")], csv, line, col.at("lat"), "lat");
+      lon = parse_number(cells[col.at("lon")], csv, line, col.at("lon"), "lon");
+      lat = parse_number(cells[col.at("lat")], csv, line, col.at("lat"), "lat");
       if (lon < -180 || lon > 180)
         bad_cell(csv, line, col.at("lon"), "lon", "expected degrees in -180..180, got '" + cells[col.at("lon")] + "'");
       if (lat < -90 || lat > 90)
@@ -152,14 +153,7 @@ std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, 
       os << "(" << s.tx_itm.e_m << ", " << s.tx_itm.n_m << ") lies outside the terrain (E "
          << terrain.grid.west_m << "-" << terrain.grid.east_m() << ", N " << terrain.grid.south_m() << "-"
          << terrain.grid.north_m << ")";
-      if (wgs84) {  // suggested only where the swapped pair lands on the terrain
-        const double lon = parse_number(cells[col.at("lon")], csv, line, col.at("lon"), "lon");
-        const double lat = parse_number(cells[col.at("lat")], csv, line, col.at("lat"), "lat");
-        if (std::abs(lon) <= 90) {
-          const Point2 swapped = wgs84->forward(lat, lon);
-          if (terrain.grid.cell_from_itm(swapped.e_m, swapped.n_m)) os << " (are lon and lat swapped?)";
-        }
-      }
+      if (wgs84 && lands_on_grid_swapped(*wgs84, terrain.grid, lon, lat)) os << " (are lon and lat swapped?)";
       bad_cell(csv, line, pc, header[pc], os.str());
     }
     if (!terrain.grid.within_centres(s.tx_itm.e_m, s.tx_itm.n_m)) {

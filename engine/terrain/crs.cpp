@@ -159,4 +159,10 @@ Point2 stack_from_wgs84(const TerrainStack& stack, double lon_deg, double lat_de
   return Wgs84Transform::for_stack(stack).forward(lon_deg, lat_deg);
 }
 
+bool lands_on_grid_swapped(const Wgs84Transform& to_grid, const GridSpec& grid, double lon_deg, double lat_deg) {
+  if (!(std::abs(lon_deg) <= 90 && std::abs(lat_deg) <= 180)) return false;
+  const Point2 p = to_grid.forward(lat_deg, lon_deg);
+  return grid.cell_from_itm(p.e_m, p.n_m).has_value();
+}
+
 }  // namespace skyrelay

@@ -82,4 +82,9 @@ Point2 itm_from_wgs84(double lon_deg, double lat_deg);
 /// empty). Builds a transform per call: use Wgs84Transform for many points.
 Point2 stack_from_wgs84(const TerrainStack& stack, double lon_deg, double lat_deg);
 
+/// Whether the pair given as (lon, lat) lands on `grid` when read the other way round,
+/// as (lat, lon): a point outside the terrain gets a "lon and lat swapped?" hint only then.
+[[nodiscard]] bool lands_on_grid_swapped(const Wgs84Transform& to_grid, const GridSpec& grid, double lon_deg,
+                                         double lat_deg);
+
 }  // namespace skyrelay
