@@ -235,6 +235,10 @@ std::vector<BatchSiteResult> run_coverage_batch(
   if (ec && !std::filesystem::is_directory(out_dir))
     throw InputError(out_dir.string() + ": cannot create the output folder: " + ec.message());
   { AtomicOutput probe(out_dir / "index.csv"); }  // writable, before any work
+  for (const CoverageSite& s : sites)
+    if (std::filesystem::is_directory(out_dir / (s.name + ".tif"), ec))
+      throw InputError("site '" + s.name + "' (line " + std::to_string(s.line) + "): " +
+                       (out_dir / (s.name + ".tif")).string() + ": output path is a directory");
 
   std::vector<std::size_t> mine;
   for (std::size_t i = 0; i < sites.size(); ++i)

@@ -237,6 +237,22 @@ TEST(Batch, RmaAvLimitsAndOtherBadSitesStopTheBatchBeforeAnySite) {
   EXPECT_NO_THROW(validate_coverage_options(o, wide));
 }
 
+TEST(Batch, ASiteWhoseOutputIsAFolderStopsTheBatchBeforeAnySite) {
+  test::TempDir dir;
+  const TerrainStack t = small_terrain();
+  write_text(dir / "sites.csv", kSites);
+  const LosScene scene(t);
+  fs::create_directories(dir / "out" / "valley.tif");
+  try {
+    (void)run_coverage_batch(scene, read_coverage_sites(dir / "sites.csv", t), small_options(), dir / "out");
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("site 'valley' (line 5): "));
+    EXPECT_THAT(e.what(), HasSubstr("valley.tif: output path is a directory"));
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "hill.tif"));  // the site before it was not computed
+}
+
 TEST(Batch, ResumeKeepsValidSitesAndRecomputesChangedOrDamagedOnes) {
   test::TempDir dir;
   const TerrainStack t = small_terrain();
