@@ -127,12 +127,21 @@ void write_coverage_png(const CoverageRaster& raster, const TerrainStack& terrai
   // ---- transmitter ---------------------------------------------------------------------
   const cv::Point tx_px(static_cast<int>(std::lround((g.col_f(raster.tx.e_m) - c0) * s)),
                         static_cast<int>(std::lround((g.row_f(raster.tx.n_m) - r0) * s)));
-  cv::drawMarker(map, tx_px, cv::Scalar(0, 0, 0), cv::MARKER_TRIANGLE_UP, 22, 5, cv::LINE_AA);
-  cv::drawMarker(map, tx_px, cv::Scalar(255, 0, 255), cv::MARKER_TRIANGLE_UP, 22, 2, cv::LINE_AA);
-  halo_text(map, "TX", tx_px + cv::Point(14, -10), 0.55);
+  constexpr double kTxLabelScale = 0.55;
+  // The label sits above right of the marker, below it or left of it near the map's top or right edge.
+  const int label_w = figure::text_width_px("TX", kTxLabelScale), label_h = figure::line_height_px(kTxLabelScale);
+  const cv::Point tx_label(tx_px.x + 14 + label_w + 4 > map.cols ? tx_px.x - 14 - label_w : tx_px.x + 14,
+                           tx_px.y - 10 - label_h < 0 ? tx_px.y + 10 + label_h : tx_px.y - 10);
+  // The marker (22 px, stroke 5) and its label, which the scale bar and north arrow keep clear of.
+  const cv::Rect tx_box = cv::Rect(tx_px - cv::Point(15, 15), cv::Size(30, 30)) |
+                          cv::Rect(tx_label.x - 3, tx_label.y - label_h, label_w + 6, label_h + 6);
 
   // ---- scale bar and grid north ---------------------------------------------------------
-  figure::draw_scale_bar_and_north_arrow(map, g.cell_m / s, figure::Corner::kBottomLeft, 10, 0.5, 0.6);
+  figure::draw_scale_bar_and_north_arrow(map, g.cell_m / s, figure::Corner::kBottomLeft, 10, 0.5, 0.6, tx_box);
+  // The transmitter goes on top of them where the map is too small to keep them apart.
+  cv::drawMarker(map, tx_px, cv::Scalar(0, 0, 0), cv::MARKER_TRIANGLE_UP, 22, 5, cv::LINE_AA);
+  cv::drawMarker(map, tx_px, cv::Scalar(255, 0, 255), cv::MARKER_TRIANGLE_UP, 22, 2, cv::LINE_AA);
+  halo_text(map, "TX", tx_label, kTxLabelScale);
 
   // ---- page: title, map, colour bar, legend ----------------------------------------------
   const int title_h = 74, legend_h = 34, bar_w = 150, pad = 12;

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -116,21 +117,38 @@ std::vector<std::string> wrap(const std::string& s, double scale, int width_px) 
   return lines;
 }
 
-cv::Rect draw_scale_bar(cv::Mat& map, double m_per_px, Corner corner, int inset_px, double scale) {
+namespace {
+/// draw_scale_bar's layout: its box, the bar's length and its label.
+struct ScaleBarLayout {
+  cv::Rect box;
+  int bar_px = 0, pad = 0, bar_h = 0;
+  std::string label;
+};
+ScaleBarLayout scale_bar_layout(const cv::Mat& map, double m_per_px, Corner corner, int inset_px, double scale) {
   if (!std::isfinite(m_per_px) || m_per_px <= 0)
     throw InputError("scale bar: " + std::to_string(m_per_px) + " m per pixel, expected a finite value > 0");
+  ScaleBarLayout l;
   const double bar_m = nice_length_m(map.cols * m_per_px / 5.0);
-  const int bar_px = std::max(1, px(bar_m / m_per_px));
-  const std::string label = length_label(bar_m);
-  const int pad = std::max(4, px(10 * scale)), bh = px(12 * scale) + 1, lh = line_height_px(scale);
-  const int w = std::max(bar_px, text_width_px(label, scale)) + 2 * pad, h = bh + lh + 2 * pad;
+  l.bar_px = std::max(1, px(bar_m / m_per_px));
+  l.label = length_label(bar_m);
+  l.pad = std::max(4, px(10 * scale));
+  l.bar_h = px(12 * scale) + 1;
+  const int lh = line_height_px(scale);
+  const int w = std::max(l.bar_px, text_width_px(l.label, scale)) + 2 * l.pad, h = l.bar_h + lh + 2 * l.pad;
   const int x = corner == Corner::kBottomLeft ? inset_px : map.cols - inset_px - w;
-  const cv::Rect box(x, map.rows - inset_px - h, w, h);
+  l.box = cv::Rect(x, map.rows - inset_px - h, w, h);
+  return l;
+}
+}  // namespace
+
+cv::Rect draw_scale_bar(cv::Mat& map, double m_per_px, Corner corner, int inset_px, double scale) {
+  const ScaleBarLayout l = scale_bar_layout(map, m_per_px, corner, inset_px, scale);
+  const cv::Rect& box = l.box;
   cv::rectangle(map, box, kPaper, cv::FILLED);
-  const int bx = box.x + pad, by = box.y + box.height - pad;  // bar's lower-left corner
-  cv::rectangle(map, {bx, by - bh, bar_px / 2, bh}, cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::rectangle(map, {bx, by - bh, bar_px, bh}, cv::Scalar(0, 0, 0), 1);
-  text(map, label, {bx, by - bh - px(8 * scale)}, scale);
+  const int bx = box.x + l.pad, by = box.y + box.height - l.pad;  // bar's lower-left corner
+  cv::rectangle(map, {bx, by - l.bar_h, l.bar_px / 2, l.bar_h}, cv::Scalar(0, 0, 0), cv::FILLED);
+  cv::rectangle(map, {bx, by - l.bar_h, l.bar_px, l.bar_h}, cv::Scalar(0, 0, 0), 1);
+  text(map, l.label, {bx, by - l.bar_h - px(8 * scale)}, scale);
   return box;
 }
 
@@ -174,8 +192,12 @@ cv::Rect draw_north_arrow(cv::Mat& map, cv::Point top_left, double scale) {
 }
 
 MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corner corner, int inset_px,
-                                            double bar_scale, double arrow_scale) {
+                                            double bar_scale, double arrow_scale, const cv::Rect& keep_clear) {
   MapFurniture out;
+  const Corner other = corner == Corner::kBottomLeft ? Corner::kBottomRight : Corner::kBottomLeft;
+  if (!(scale_bar_layout(map, m_per_px, corner, inset_px, bar_scale).box & keep_clear).empty() &&
+      (scale_bar_layout(map, m_per_px, other, inset_px, bar_scale).box & keep_clear).empty())
+    corner = other;
   out.scale_bar = draw_scale_bar(map, m_per_px, corner, inset_px, bar_scale);
   const cv::Size a = north_arrow_size(arrow_scale);
   const cv::Rect& bar = out.scale_bar;
@@ -183,13 +205,16 @@ MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corne
                                ? cv::Point(bar.x + bar.width + inset_px, bar.y + bar.height - a.height)
                                : cv::Point(bar.x - inset_px - a.width, bar.y + bar.height - a.height);
   const cv::Rect whole(0, 0, map.cols, map.rows);
-  for (const cv::Point tl : {cv::Point(inset_px, inset_px), cv::Point(map.cols - inset_px - a.width, inset_px), beside}) {
-    const cv::Rect box(tl, a);
-    if ((box & whole) == box && (box & bar).empty()) {
-      out.north_arrow = draw_north_arrow(map, tl, arrow_scale);
-      break;
+  const std::array<cv::Point, 3> places{cv::Point(inset_px, inset_px), cv::Point(map.cols - inset_px - a.width, inset_px),
+                                        beside};
+  for (const bool avoid : {true, false})  // clear of keep_clear where any place is, else where the bar allows
+    for (const cv::Point tl : places) {
+      const cv::Rect box(tl, a);
+      if ((box & whole) == box && (box & bar).empty() && (!avoid || (box & keep_clear).empty())) {
+        out.north_arrow = draw_north_arrow(map, tl, arrow_scale);
+        return out;
+      }
     }
-  }
   return out;
 }
 

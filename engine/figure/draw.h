@@ -83,12 +83,14 @@ struct MapFurniture {
 };
 
 /// Draws the scale bar (draw_scale_bar, `bar_scale`) and grid north (draw_north_arrow,
-/// `arrow_scale`) clear of each other, both `inset_px` from the map's edges. The arrow goes
-/// in the top-left corner, else the top-right one, else beside the bar (towards the map's
-/// middle); a map too small for any of these places, inside it and clear of the bar, gets
-/// no arrow.
+/// `arrow_scale`) clear of each other, both `inset_px` from the map's edges. The bar goes in
+/// `corner`, or in the other lower corner where only that one is clear of `keep_clear` (a
+/// feature of the map such as a transmitter marker). The arrow goes in the top-left corner,
+/// else the top-right one, else beside the bar (towards the map's middle), taking the first
+/// of these that is also clear of `keep_clear` if any is; a map too small for any of these
+/// places, inside it and clear of the bar, gets no arrow.
 MapFurniture draw_scale_bar_and_north_arrow(cv::Mat& map, double m_per_px, Corner corner, int inset_px,
-                                            double bar_scale, double arrow_scale);
+                                            double bar_scale, double arrow_scale, const cv::Rect& keep_clear = {});
 
 /// Display colour (BGR) of a land-cover class; magenta for a code outside LandClass.
 cv::Vec3b land_class_bgr(LandClass c);

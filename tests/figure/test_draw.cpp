@@ -164,6 +164,26 @@ TEST(FigureBlocks, ScaleBarNorthArrowAndLegendStayInTheirBoxes) {
   EXPECT_THROW(draw_land_class_legend(page, {10, 10}, 0.6, std::vector<double>{1.0}), RunError);
 }
 
+TEST(FigureBlocks, ScaleBarAndNorthArrowKeepClearOfAMarkedFeature) {
+  cv::Mat map(400, 400, CV_8UC3, cv::Scalar(0, 120, 0));
+  const MapFurniture plain = draw_scale_bar_and_north_arrow(map, 25.0, Corner::kBottomLeft, 10, 0.5, 0.6);
+  // A transmitter in the top-left corner: the arrow takes the top-right one.
+  const cv::Rect top_left_tx(5, 5, 30, 30);
+  MapFurniture f = draw_scale_bar_and_north_arrow(map, 25.0, Corner::kBottomLeft, 10, 0.5, 0.6, top_left_tx);
+  EXPECT_EQ(f.north_arrow.tl(), cv::Point(400 - 10 - north_arrow_size(0.6).width, 10));
+  EXPECT_EQ(f.scale_bar, plain.scale_bar);
+  // One in the bottom-left corner: the bar takes the bottom-right one, the arrow stays.
+  const cv::Rect bottom_left_tx(5, 365, 30, 30);
+  f = draw_scale_bar_and_north_arrow(map, 25.0, Corner::kBottomLeft, 10, 0.5, 0.6, bottom_left_tx);
+  EXPECT_TRUE((f.scale_bar & bottom_left_tx).empty());
+  EXPECT_EQ(f.scale_bar.x + f.scale_bar.width, 390);
+  EXPECT_EQ(f.north_arrow, plain.north_arrow);
+  // Nowhere clear of it (it covers the map): the places of a map without it.
+  f = draw_scale_bar_and_north_arrow(map, 25.0, Corner::kBottomLeft, 10, 0.5, 0.6, cv::Rect(0, 0, 400, 400));
+  EXPECT_EQ(f.scale_bar, plain.scale_bar);
+  EXPECT_EQ(f.north_arrow, plain.north_arrow);
+}
+
 TEST(FigureBlocks, NorthArrowStaysClearOfTheScaleBarOnThinMaps) {
   // Tall enough: the arrow keeps the top-left corner.
   cv::Mat tall(400, 400, CV_8UC3, cv::Scalar(0, 120, 0));
