@@ -555,9 +555,8 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                         std::to_string(grid.cols) + " x " + std::to_string(grid.rows) + ", E " +
                         fmt_num(grid.west_m) + "-" + fmt_num(grid.east_m()) + ", N " + fmt_num(grid.south_m()) + "-" +
                         fmt_num(grid.north_m);
-  md["SKYRELAY_BANDS"] = "1 elevation_m (m AMSL, ocean clamped to 0); 2 landcover_class (0 water, 1 open, "
-                         "2 sparse_vegetation, 3 dense_vegetation, 4 built_up); 3 dem_source (index of "
-                         "SKYRELAY_DEM_SOURCE_<i>, 255 = no DEM, ocean, 0 m)";
+  md["SKYRELAY_BANDS"] = "1 elevation_m (m AMSL, ocean clamped to 0); 2 landcover_class (" + landcover_band_values() +
+                         "); 3 dem_source (index of SKYRELAY_DEM_SOURCE_<i>, 255 = no DEM, ocean, 0 m)";
   md["SKYRELAY_FUSION"] = "DEMs by priority, finest native cell first; the first valid value wins. Finer-than-grid "
                           "DEMs average-resampled, coarser ones cubic (GDALWarp). Ocean (land mask 0) set to 0 m.";
   md["SKYRELAY_LANDCOVER_RULE"] = "modal land-cover code per cell (GDALWarp mode) mapped by the class table; ocean, "

@@ -141,6 +141,8 @@ TerrainStack make_synthetic_terrain(const SyntheticTerrainOptions& o) {
   };
   const double small = std::min(cols, rows);
   auto& md = s.metadata;
+  md["SKYRELAY_BANDS"] = "1 elevation_m (m AMSL); 2 landcover_class (" + landcover_band_values() +
+                         "); 3 dem_source (index of SKYRELAY_DEM_SOURCE_<i>: 0 synthetic)";
   const auto record = [&](const char* key, const std::array<double, 2>& ctr) {
     char buf[96];
     std::snprintf(buf, sizeof buf, "%.1f,%.1f", o.west_m + ctr[0] * o.cell_m, o.north_m - ctr[1] * o.cell_m);

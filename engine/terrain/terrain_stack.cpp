@@ -55,6 +55,13 @@ std::string TerrainStack::content_hash() const {
   return h.hex();
 }
 
+std::string landcover_band_values() {
+  std::string out;
+  for (int c = 0; c < kLandClassCount; ++c)
+    out += (c ? ", " : "") + std::to_string(c) + " " + land_class_name(static_cast<LandClass>(c));
+  return out;
+}
+
 void write_terrain_stack(const TerrainStack& stack, const fs::path& path) {
   const std::size_t n = stack.grid.size();
   SKYRELAY_CHECK(n > 0, "cannot write an empty terrain stack");

@@ -67,6 +67,9 @@ void validate_elevation_range(const TerrainStack& stack, const std::string& name
 /// items except SKYRELAY_DEM_SOURCE_<i>, which become source_names.
 TerrainStack load_terrain_stack(const std::filesystem::path& path);
 
+/// The values of the land-cover band, for a stack's SKYRELAY_BANDS item: "0 water, 1 open, ...".
+std::string landcover_band_values();
+
 /// Writes the stack as a 3-band float32 GeoTIFF (elevation_m, landcover_class,
 /// dem_source), tiled and DEFLATE-compressed, with band descriptions and metadata.
 /// Written atomically (temp file + rename).
