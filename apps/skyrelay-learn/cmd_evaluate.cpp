@@ -32,7 +32,8 @@ struct EvaluateOptions {
   std::string run, baseline, data, out;
   int episodes = 10;
   int steps = -1;  ///< -1: the dataset scenario's uav.steps
-  std::uint64_t seed = 0;  ///< 0: the run's training seed (1 for baselines)
+  std::uint64_t seed = 0;  ///< held-out episode seed, where seed_given
+  bool seed_given = false;  ///< else the run's training seed (1 for baselines)
 };
 
 void run_evaluate(const EvaluateOptions& o) {
@@ -40,14 +41,13 @@ void run_evaluate(const EvaluateOptions& o) {
   if (o.out.empty()) throw InputError("--out: an output JSON file is required");
   validate_steps_option(o.steps);
   std::string data = o.data;
-  std::uint64_t seed = o.seed;
+  std::uint64_t seed = o.seed_given ? o.seed : 1;
   if (!o.run.empty()) {
     const rl::TrainConfig c = rl::load_run_config(o.run);
     if (data.empty()) data = c.data;
-    if (seed == 0) seed = static_cast<std::uint64_t>(c.seed);
+    if (!o.seed_given) seed = static_cast<std::uint64_t>(c.seed);
   }
   if (data.empty()) throw InputError("--data: the dataset the episodes are held out from is required with --baseline");
-  if (seed == 0) seed = 1;
   {
     std::vector<FileFlag> inputs{{"--data", data}};
     if (!o.run.empty())
@@ -98,11 +98,13 @@ void add_evaluate(CLI::App& root) {
   cmd->add_option("--data", o->data, "Dataset whose scenario and episodes are used (default: the run's)");
   cmd->add_option("--episodes", o->episodes, "Held-out episodes E")->capture_default_str();
   cmd->add_option("--steps", o->steps, "Steps per episode (-1: the dataset scenario's uav.steps)")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed of the held-out episodes (0: the run's training seed; 1 for baselines)")
-      ->check(non_negative_integer())
-      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the held-out episodes [default: the run's training seed; 1 for baselines]")
+      ->check(non_negative_integer());
   cmd->add_option("--out", o->out, "Output JSON (written atomically)");
-  cmd->callback([o] { run_evaluate(*o); });
+  cmd->callback([o, cmd] {
+    o->seed_given = cmd->count("--seed") > 0;
+    run_evaluate(*o);
+  });
 }
 
 struct ExperimentCommandOptions {

@@ -29,4 +29,12 @@ class SplitMix64 {
   std::uint64_t state_;
 };
 
+/// Generator k of the family keyed by `seed`: (seed, k) hashed through two SplitMix64
+/// outputs, so that neighbouring keys such as (seed, k) and (seed + 1, k - 1) share nothing.
+inline SplitMix64 keyed_rng(std::uint64_t seed, std::uint64_t k) {
+  const std::uint64_t a = SplitMix64(seed).next();
+  const std::uint64_t b = SplitMix64(0xD1B54A32D192ED03ull * (k + 1)).next();
+  return SplitMix64(a ^ b);
+}
+
 }  // namespace skyrelay

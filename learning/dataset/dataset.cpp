@@ -39,12 +39,8 @@ std::string num(double v) {
   return s;
 }
 
-/// Episode k's generator: (seed, k) hashed through two SplitMix64 outputs.
-SplitMix64 episode_rng(std::uint64_t seed, long long k) {
-  const std::uint64_t a = SplitMix64(seed).next();
-  const std::uint64_t b = SplitMix64(0xD1B54A32D192ED03ull * (static_cast<std::uint64_t>(k) + 1)).next();
-  return SplitMix64(a ^ b);
-}
+/// Episode k's generator.
+SplitMix64 episode_rng(std::uint64_t seed, long long k) { return keyed_rng(seed, static_cast<std::uint64_t>(k)); }
 
 /// Rows of one episode, as written.
 struct EpisodeRows {

@@ -144,9 +144,16 @@ using MatrixXd = Eigen::MatrixXd;
 using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Raw observations, standardised per feature: z = (x - mean) / std over the fitting
-/// rows; a feature with std < 1e-6 (a constant cell) keeps scale 1.
+/// rows; a feature with std < 1e-6 (a constant cell) keeps scale 1, and no other has a
+/// scale below kMinRawScale.
 class RawEncoder final : public Encoder {
  public:
+  /// Least scale of a feature that varies over the fitting rows. The dataset stores every
+  /// feature pre-scaled to about unit size (docs/dataset.md), so a spread below a hundredth of
+  /// that, a feature that is nearly constant over the rows (a rarely visited cell), is taken
+  /// as 0.01: a row outside them lands at most 100 per unit away, not beyond float16's range.
+  static constexpr double kMinRawScale = 0.01;
+
   RawEncoder(const EncoderConfig& c, std::size_t dim, int seed) : Encoder(c, dim, seed), mean_(dim, 0.f), scale_(dim, 1.f) {}
   EncoderKind kind() const override { return EncoderKind::kRaw; }
   std::size_t latent_dim() const override { return input_dim(); }
@@ -176,7 +183,7 @@ class RawEncoder final : public Encoder {
     for (std::size_t j = 0; j < d; ++j) {
       const double m = sum[j] / n, var = std::max(0.0, sq[j] / n - m * m), s = std::sqrt(var);
       mean_[j] = static_cast<float>(m);
-      scale_[j] = s < 1e-6 ? 1.f : static_cast<float>(s);
+      scale_[j] = s < 1e-6 ? 1.f : static_cast<float>(std::max(s, kMinRawScale));
     }
     set_inverse();
     FitReport rep;

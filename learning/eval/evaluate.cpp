@@ -73,7 +73,9 @@ std::vector<EvalEpisode> evaluate_policy(const EvalWorld& w, dataset::Policy& po
   std::vector<EvalEpisode> out;
   for (std::size_t k = 0; k < user_seeds.size(); ++k) {
     const UserTrajectories users = generate_user_trajectories(world.scenario(), world.terrain(), user_seeds[k], T);
-    policy.reset(policy_seed + k);
+    // Episode k's own stream (seed s's episode k + 1 is not seed s + 1's episode k), salted
+    // apart from the dataset's episode generators of the same seed.
+    policy.reset(keyed_rng(policy_seed ^ 0x706F6C6963792D65ull, k).next());
     Simulator sim(world, users);
     LinkSnapshot links = sim.observe();
     CsfubResult bound = w.exact->evaluate(sim.users_now(), links);

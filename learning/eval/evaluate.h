@@ -51,8 +51,8 @@ struct EvalEpisode {
 
 /// Runs `policy` greedily (as it acts) for one episode per seed of `user_seeds`, each of
 /// `steps` steps (-1: the scenario's uav.steps), the UAV starting at the scenario's start.
-/// Episode k resets the policy with policy_seed + k. Observations are float16-rounded as
-/// the dataset stores them. RunError if the policy returns an action outside 0..26.
+/// Episode k resets the policy with a seed of its own, drawn from (policy_seed, k) by
+/// keyed_rng. Observations are float16-rounded as the dataset stores them. RunError if the policy returns an action outside 0..26.
 std::vector<EvalEpisode> evaluate_policy(const EvalWorld& w, dataset::Policy& policy,
                                          std::span<const std::uint64_t> user_seeds, std::uint64_t policy_seed,
                                          int steps = -1, Progress* progress = nullptr);

@@ -82,7 +82,7 @@ ExperimentProfile read_folder_profile(const fs::path& out) {
 ExperimentProfile profile_named(const std::string& name) {
   ExperimentProfile p;
   if (name == "quick") {
-    // Sized to finish within an hour on a 2-core machine (docs/evaluation.md).
+    // Sized to finish well within an hour on a 2-core machine, about 30 min (docs/evaluation.md).
     p.name = "quick";
     p.transitions = 30'000;
     p.seeds = 5;

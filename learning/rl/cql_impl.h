@@ -49,8 +49,9 @@ CqlLoss discrete_cql_loss(QNetwork& online, QNetwork& target, const CqlBatch& b,
 /// The gradient of discrete_cql_loss with respect to every online parameter, derived by
 /// hand and written (not accumulated) into each parameter's gradient tensor, which must be
 /// allocated (flatten_parameters' buffer); returns the batch's loss terms. No autograd:
-/// forward passes as data (the online network on s and s' as one batch of 2B rows, keeping
-/// its activations on s; the target on s') and one backward pass of explicit products,
+/// forward passes as data (the online network on s, keeping its activations, and on s'; the
+/// target on s'; the passes on s and s' may run on two lanes of threads) and one backward
+/// pass of explicit products,
 /// without the gradient of the input. With q = Q_online(s), p = softmax_a q,
 /// d_i = q_i,a_i - y_i and g = dTD/dd (Huber: clamp(d, -1, 1); squared error: 2d):
 ///

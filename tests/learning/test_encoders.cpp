@@ -63,6 +63,26 @@ TEST(Raw, StandardisesEveryFeature) {
   }
 }
 
+TEST(Raw, NearlyConstantFeaturesKeepRowsOutsideTheFitInRange) {
+  // Column 0 is constant (scale 1); column 1 is 0 but on one row of 400 (std 0.0031, taken
+  // as 0.01), so a row at 1 there lands about 100 away, not at 320.
+  constexpr std::size_t rows = 400;
+  std::vector<float> x(rows * 2, 0.0f);
+  for (std::size_t i = 0; i < rows; ++i) x[2 * i] = 0.5f;
+  x[1] = 0.0625f;
+  HalfMatrix m{rows, 2, std::vector<std::uint16_t>(rows * 2)};
+  floats_to_halves(x.data(), x.size(), m.bits.data());
+  EncoderConfig c;
+  c.repr = "raw";
+  auto e = make_encoder(c, 2, 1);
+  e->fit(m);
+  const float outside[2] = {1.5f, 1.0f};
+  float z[2];
+  e->encode(outside, 1, z);
+  EXPECT_FLOAT_EQ(z[0], 1.0f);
+  EXPECT_NEAR(z[1], (1.0 - 0.0625 / rows) / 0.01, 1e-3);
+}
+
 /// PCA of rank `k` on exactly rank-r data: reconstruction error ~0 at k = r, > 0 below.
 void check_low_rank(std::size_t rows, std::size_t cols, std::size_t rank) {
   std::vector<float> x;

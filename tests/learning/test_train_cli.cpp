@@ -41,6 +41,12 @@ TEST(TrainCli, ResumedRunEqualsTheUninterruptedRun) {
     ASSERT_EQ(ev.exit_code, 0) << ev.output;
     EXPECT_NE(ev.output.find("stopped at CQL step 130 of 300"), std::string::npos) << ev.output;
     EXPECT_TRUE(std::regex_search(read_file_bytes(dir / "part_eval.json"), std::regex("\"trained_steps\": *130\\b")));
+    // Without --seed the episodes are drawn from the run's training seed; --seed 0 is a seed like any other.
+    EXPECT_TRUE(std::regex_search(read_file_bytes(dir / "part_eval.json"), std::regex("\"eval_seed\": *4\\b")));
+    const CommandResult ev0 = run_skyrelay("--no-progress --threads 1 evaluate --run " + (dir / "part").string() +
+                                           " --episodes 1 --steps 3 --seed 0 --out " + (dir / "eval0.json").string());
+    ASSERT_EQ(ev0.exit_code, 0) << ev0.output;
+    EXPECT_TRUE(std::regex_search(read_file_bytes(dir / "eval0.json"), std::regex("\"eval_seed\": *0\\b")));
   }
   EXPECT_EQ(rl::LearnedPolicy(dir / "full").trained_steps(), 300);
   // A log damaged while the run was stopped (a row cut short, an edited row, one of a step
