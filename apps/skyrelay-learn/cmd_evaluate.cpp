@@ -48,10 +48,13 @@ void run_evaluate(const EvaluateOptions& o) {
     if (!o.seed_given) seed = static_cast<std::uint64_t>(c.seed);
   }
   if (data.empty()) throw InputError("--data: the dataset the episodes are held out from is required with --baseline");
-  {
+  {  // --out may not land on anything the evaluation reads, nor on the run's files
     std::vector<FileFlag> inputs{{"--data", data}};
+    const dataset::DatasetSetup setup = dataset::read_dataset_setup(data);
+    for (auto& input : scenario_input_files(setup.scenario)) inputs.push_back(std::move(input));
+    inputs.emplace_back("the observation cache", eval::eval_obs_cache_path(data, setup).string());
     if (!o.run.empty())
-      for (const char* f : {"config.toml", "cql.ckpt", "encoder.ckpt"})
+      for (const char* f : {"config.toml", "cql.ckpt", "encoder.ckpt", "encoded.ckpt", "train.csv"})
         inputs.emplace_back("--run's " + std::string(f), (std::filesystem::path(o.run) / f).string());
     require_usable_outputs({{"--out", o.out}}, inputs);
   }

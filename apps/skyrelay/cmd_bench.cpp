@@ -142,7 +142,7 @@ void run_bench(const BenchOptions& o) {
   if (o.radius_m <= 0) throw InputError("--radius-m: expected a radius > 0 m");
   const double rx_agl_m = CoverageOptions{}.rx_agl_m;
   validate_terminal_heights(o.tx_agl_m, rx_agl_m);
-  if (!o.json.empty()) { AtomicOutput probe(o.json); }
+  require_usable_outputs({{"--json", o.json}}, {{"--terrain", o.terrain}});
 
   // ---- terrain -----------------------------------------------------------------------------
   TerrainStack terrain;

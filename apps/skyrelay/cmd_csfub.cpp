@@ -22,6 +22,15 @@ namespace skyrelay::cli {
 namespace {
 namespace fs = std::filesystem;
 
+/// The steps a --steps value (validated, -1 = the scenario's T) asks of scenario `s`;
+/// throws InputError beyond its episode of T steps.
+int steps_within_episode(const Scenario& s, int steps) {
+  const int n = steps < 0 ? s.uav.steps : steps;
+  if (n > s.uav.steps)
+    throw InputError("--steps " + std::to_string(n) + " exceeds the scenario's T = " + std::to_string(s.uav.steps));
+  return n;
+}
+
 /// Options of `csfub precompute`.
 struct PrecomputeCommandOptions {
   std::string scenario = kDefaultScenarioName;  ///< scenario file or built-in name
@@ -121,9 +130,7 @@ void add_run(CLI::App& parent) {
     std::vector<FileFlag> inputs = scenario_input_files(s);
     inputs.emplace_back("--cache", o->cache);
     require_usable_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}}, inputs);
-    const int steps = o->steps < 0 ? s.uav.steps : o->steps;
-    if (steps > s.uav.steps)
-      throw InputError("--steps " + std::to_string(steps) + " exceeds the scenario's T = " + std::to_string(s.uav.steps));
+    const int steps = steps_within_episode(s, o->steps);
     if (!o->png.empty()) validate_csfub_figure_options(o->figure, steps);  // before the episode runs
     const auto world = open_relay_world(s, progress());
     const UserTrajectories users = generate_user_trajectories(s, world->terrain(), o->seed);
@@ -203,7 +210,10 @@ void add_tightness(CLI::App& parent) {
   cmd->add_option("--episodes", o->episodes, "Episodes (user seeds --seed, --seed + 1, ...)")->capture_default_str();
   cmd->add_option("--seed", o->first_seed, "Seed of the first episode")->check(trajectory_seed())->capture_default_str();
   cmd->add_option("--every", o->every, "Evaluate every N-th step (the dense set costs 10-60 ms a step)")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Steps per episode (-1: the scenario's)")->capture_default_str();
+  cmd->add_option("--steps", o->steps,
+                  "Steps per episode (-1: the scenario's); the users' samples t = 0, every, 2 every, ... up to it "
+                  "are evaluated")
+      ->capture_default_str();
   cmd->add_option("--spacing", o->config.dense_spacing_m, "Dense set: site spacing, m")->capture_default_str();
   cmd->add_option("--agl-step", o->config.dense_agl_step_m, "Dense set: altitude spacing, m")->capture_default_str();
   cmd->add_option("--min-agl", o->config.dense_min_agl_m,
@@ -222,10 +232,11 @@ void add_tightness(CLI::App& parent) {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_tightness_config(o->config, s);  // before the terrain is loaded
     validate_steps_option(o->steps);
+    const int steps = steps_within_episode(s, o->steps);
     require_usable_outputs({{"--out", o->out}}, scenario_input_files(s));
     const auto world = open_relay_world(s, progress());
     const auto t0 = std::chrono::steady_clock::now();
-    const TightnessRun run = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, o->steps, progress());
+    const TightnessRun run = run_tightness(*world, o->config, o->first_seed, o->episodes, o->every, steps, progress());
     if (!o->out.empty()) write_file_atomic(o->out, tightness_csv(run.steps));
     std::printf("%s", tightness_table(run).c_str());
     spdlog::info("csfub tightness: {} steps of {} episodes in {:.1f} s{}", run.steps.size(), o->episodes,

@@ -110,7 +110,10 @@ void add_prepare(CLI::App& terrain) {
                                  {"--class-table", st->class_table}};
     for (const auto& d : st->dems) inputs.emplace_back("--dem", d);
     require_sidecars_apart(st->out, {".png", ".json"});
-    require_distinct_outputs({{"--out", st->out}}, inputs);
+    require_distinct_outputs({{"--out", st->out},
+                              {"the stack's figure", terrain_sidecar(st->out, ".png").string()},
+                              {"the stack's summary", terrain_sidecar(st->out, ".json").string()}},
+                             inputs);
     const auto t0 = std::chrono::steady_clock::now();
     bool reused = false;
     if (st->force) {

@@ -13,13 +13,16 @@
 namespace skyrelay::eval {
 namespace fs = std::filesystem;
 
+fs::path eval_obs_cache_path(const fs::path& dataset_path, const dataset::DatasetSetup& setup, const fs::path& obs_cache) {
+  return obs_cache.empty() ? dataset_path.parent_path() / (setup.scenario.name + ".obscache") : obs_cache;
+}
+
 std::unique_ptr<EvalWorld> open_eval_world(const fs::path& dataset_path, const fs::path& obs_cache, Progress* progress) {
   auto w = std::make_unique<EvalWorld>();
   w->setup = dataset::read_dataset_setup(dataset_path);
   w->world = open_relay_world(w->setup.scenario, progress);
   w->exact = std::make_unique<ExactCsfub>(*w->world);
-  const fs::path cache_path =
-      obs_cache.empty() ? dataset_path.parent_path() / (w->setup.scenario.name + ".obscache") : obs_cache;
+  const fs::path cache_path = eval_obs_cache_path(dataset_path, w->setup, obs_cache);
   w->cache = std::make_unique<dataset::ObservationCache>(
       dataset::ObservationCache::load_or_compute(cache_path, *w->world, w->setup.config.observation, progress));
   w->builder = std::make_unique<dataset::ObservationBuilder>(*w->world, w->setup.config.observation, *w->cache);

@@ -31,6 +31,11 @@ struct EvalWorld {
   std::unique_ptr<dataset::ObservationBuilder> builder;
 };
 
+/// The observation cache open_eval_world uses: `obs_cache`, or by default the dataset's,
+/// "<scenario name>.obscache" beside it.
+std::filesystem::path eval_obs_cache_path(const std::filesystem::path& dataset_path, const dataset::DatasetSetup& setup,
+                                          const std::filesystem::path& obs_cache = {});
+
 /// Opens the world of the dataset at `dataset_path` (read_dataset_setup, then the
 /// scenario's terrain). The observation cache is loaded from `obs_cache` (default: the
 /// dataset's, "<scenario name>.obscache" beside it), or computed and written there.
