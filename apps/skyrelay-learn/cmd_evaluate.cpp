@@ -38,7 +38,7 @@ struct EvaluateOptions {
 
 void run_evaluate(const EvaluateOptions& o) {
   if (o.run.empty() == o.baseline.empty()) throw InputError("evaluate: give exactly one of --run RUN and --baseline NAME");
-  if (o.out.empty()) throw InputError("--out: an output JSON file is required");
+  if (o.out.empty()) throw CLI::RequiredError("--out");  // a usage error (exit 1)
   validate_steps_option(o.steps);
   std::string data = o.data;
   std::uint64_t seed = o.seed_given ? o.seed : 1;
@@ -47,7 +47,7 @@ void run_evaluate(const EvaluateOptions& o) {
     if (data.empty()) data = c.data;
     if (!o.seed_given) seed = static_cast<std::uint64_t>(c.seed);
   }
-  if (data.empty()) throw InputError("--data: the dataset the episodes are held out from is required with --baseline");
+  if (data.empty()) throw CLI::RequiredError("--data (with --baseline, the dataset the episodes are held out from)");
   {  // --out may not land on anything the evaluation reads, nor on the run's files
     std::vector<FileFlag> inputs{{"--data", data}};
     const dataset::DatasetSetup setup = dataset::read_dataset_setup(data);
@@ -128,7 +128,7 @@ void run_experiment_command(ExperimentCommandOptions& o) {
     eval::collect_experiment(o.collect, run, notify);
     return;
   }
-  if (o.out.empty()) throw InputError("--out: an experiment folder is required (or --collect DIR)");
+  if (o.out.empty()) throw CLI::RequiredError("--out (an experiment folder, or --collect DIR)");
   if (o.seeds < 0 || o.seeds > eval::kMaxExperimentSeeds)
     throw InputError("--seeds " + std::to_string(o.seeds) + ": expected a number of seeds 1.." +
                      std::to_string(eval::kMaxExperimentSeeds) + " (0: the profile's)");

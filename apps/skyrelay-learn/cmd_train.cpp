@@ -36,8 +36,9 @@ void run_train(TrainCommandOptions& o, CLI::App& cmd) {
     run.run_dir = o.resume;
     run.resume = true;
   } else {
-    if (o.out.empty()) throw InputError("--out: a run folder is required (or --resume RUN)");
-    if (c.data.empty()) throw InputError("--data: a dataset file is required");
+    // Usage errors (exit 1), as a missing option that is always required.
+    if (o.out.empty()) throw CLI::RequiredError("--out (a run folder, or --resume RUN)");
+    if (c.data.empty()) throw CLI::RequiredError("--data");
     // config.toml keeps the dataset's absolute path, so that --resume and evaluate work
     // from any working directory.
     c.data = std::filesystem::absolute(c.data).lexically_normal().string();

@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -131,7 +133,8 @@ void validate_profile(const ExperimentProfile& p) {
       throw InputError("profile representations: '" + r + "' is given twice (each is one job per seed)");
   }
   const bool encoded = std::any_of(reprs.begin(), reprs.end(), [](const std::string& r) { return r != "raw"; });
-  if (encoded && latent_list(p).empty()) throw InputError("profile latent_dims: none given for pca, ae or vae");
+  const std::vector<int> dims = latent_list(p);  // checked even where only raw uses none
+  if (encoded && dims.empty()) throw InputError("profile latent_dims: none given for pca, ae or vae");
 }
 
 std::string profile_toml(const ExperimentProfile& p) { return config::to_toml(p, "skyrelay experiment profile (resolved)"); }
@@ -156,10 +159,64 @@ std::vector<ExperimentJob> experiment_jobs(const ExperimentProfile& p) {
 
 namespace {
 
-/// The report script must exist before hours of jobs, not only when they are done.
+/// Runs `program` with `args` (PATH searched), its standard output shared, and returns its
+/// exit status (127 if it could not be started, -1 if a signal ended it) and, in
+/// `last_error_line`, the last non-empty line it wrote to standard error, which is echoed
+/// to ours only when it succeeds (a traceback would bury the one error line otherwise).
+int run_captured(const std::string& program, const std::vector<std::string>& args, std::string& last_error_line) {
+  int fds[2];
+  if (pipe(fds) != 0) throw RunError("experiment: cannot start " + program + " (pipe failed)");
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    throw RunError("experiment: cannot start " + program + " (fork failed)");
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    dup2(fds[1], STDERR_FILENO);
+    close(fds[1]);
+    std::vector<char*> argv{const_cast<char*>(program.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execvp(program.c_str(), argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  std::string text;
+  char buf[4096];
+  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::istringstream lines(text);
+  last_error_line.clear();
+  for (std::string line; std::getline(lines, line);)
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last_error_line = line;
+  if (code == 0 && !text.empty()) std::fwrite(text.data(), 1, text.size(), stderr);
+  return code;
+}
+
+/// The report script, and an interpreter that can run it (Python 3.11 or later, for tomllib,
+/// with matplotlib), must be there before hours of jobs, not only when they are done.
 void require_report_script(const ExperimentOptions& o) {
-  if (!o.report_script.empty() && !fs::is_regular_file(o.report_script))
+  if (o.report_script.empty()) return;
+  if (!fs::is_regular_file(o.report_script))
     throw InputError(o.report_script.string() + ": report script not found (--report-script)");
+  std::string why;
+  const int code = run_captured(o.python, {"-c", "import tomllib, matplotlib"}, why);
+  if (code == 0) return;
+  if (why.empty()) why = code == 127 ? "not found" : "exit " + std::to_string(code);
+  throw InputError("--python " + o.python + ": cannot run the report script, which needs Python 3.11 or later with "
+                   "matplotlib (" + why + ")");
 }
 
 void prepare_dataset(const ExperimentProfile& p, const fs::path& out, Progress* progress, const Notify& notify) {
@@ -417,18 +474,11 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
     return;
   }
   // Figures 2-5 and REPORT.md.
-  const pid_t pid = fork();
-  if (pid < 0) throw RunError("experiment: cannot start the report script (fork failed)");
-  if (pid == 0) {
-    const std::string script = o.report_script.string(), dir = out.string();
-    execlp(o.python.c_str(), o.python.c_str(), script.c_str(), "--dir", dir.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+  std::string why;
+  const int code = run_captured(o.python, {o.report_script.string(), "--dir", out.string()}, why);
+  if (code != 0)
     throw RunError("experiment: the report script " + o.report_script.string() + " failed (exit " +
-                   std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "; interpreter " + o.python + ")");
+                   std::to_string(code) + "; interpreter " + o.python + ")" + (why.empty() ? "" : ": " + why));
   if (notify) notify("experiment: figures and REPORT.md -> " + out.string());
 }
 

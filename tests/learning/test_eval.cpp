@@ -250,6 +250,13 @@ TEST(ExperimentProfile, ValuesThatCannotRunAreRefusedBeforeAnyJob) {
               p.representations = "raw";
             }),
             "accepted");
+  // A raw-only profile uses no latent size, but one it cannot read is still refused before
+  // any job (it used to be found after the dataset, in a folder it then refused to reuse).
+  EXPECT_EQ(message([](auto& p) {
+              p.latent_dims = "abc";
+              p.representations = "raw";
+            }),
+            "profile latent_dims: 'abc' is not a positive integer");
 }
 
 TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
@@ -331,16 +338,41 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
   EXPECT_EQ(noted.exit_code, 0) << noted.output;
   EXPECT_NE(noted.output.find("0 jobs run, 14 were done before"), std::string::npos) << noted.output;
 
-  // A report script that fails is a run failure (exit 3); bad --shard and evaluate
-  // arguments are bad input.
-  const CommandResult script = run_skyrelay("--no-progress experiment --python /bin/false --collect " + (dir / "one").string());
+  // An interpreter that cannot run the report script is bad input, found before any job
+  // (exit 2); a report script that fails is a run failure (exit 3), reported in one line
+  // with the last line of its error output; bad --shard and evaluate arguments are bad input.
+  const CommandResult python = run_skyrelay("--no-progress experiment --python /bin/false --collect " + (dir / "one").string());
+  EXPECT_EQ(python.exit_code, 2) << python.output;
+  EXPECT_NE(python.output.find("--python /bin/false: cannot run the report script, which needs Python 3.11 or later "
+                               "with matplotlib (exit 1)"),
+            std::string::npos)
+      << python.output;
+  std::ofstream(dir / "fail.py") << "import sys\nprint('Traceback (most recent call last):', file=sys.stderr)\n"
+                                    "sys.exit('figure 3: no data')\n";
+  const CommandResult script = run_skyrelay("--no-progress experiment --report-script " + (dir / "fail.py").string() +
+                                            " --collect " + (dir / "one").string());
   EXPECT_EQ(script.exit_code, 3) << script.output;
-  EXPECT_NE(script.output.find("the report script"), std::string::npos) << script.output;
+  EXPECT_TRUE(std::regex_search(script.output, std::regex("the report script .*fail\\.py failed \\(exit 1; interpreter "
+                                                          ".*\\): figure 3: no data")))
+      << script.output;
+  EXPECT_EQ(script.output.find("Traceback"), std::string::npos) << script.output;
   const CommandResult shard = run_skyrelay(common + "--shard 3 --out " + (dir / "bad").string());
   EXPECT_EQ(shard.exit_code, 2) << shard.output;
   EXPECT_NE(shard.output.find("--shard '3': expected K/N"), std::string::npos) << shard.output;
   const CommandResult shard0 = run_skyrelay(common + "--shard 3/2 --out " + (dir / "bad").string());
   EXPECT_EQ(shard0.exit_code, 2) << shard0.output;
+  // A missing option that a command cannot run without is a usage error (exit 1), as in the engine's commands.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"train --repr pca", "--out (a run folder, or --resume RUN) is required; `skyrelay train --help` lists"},
+           {"train --repr pca --out " + (dir / "r").string(), "--data is required; `skyrelay train --help` lists"},
+           {"evaluate --baseline random", "--out is required; `skyrelay evaluate --help` lists"},
+           {"evaluate --baseline random --out " + (dir / "e.json").string(), "--data (with --baseline, the dataset"},
+           {"experiment", "--out (an experiment folder, or --collect DIR) is required; `skyrelay experiment --help`"}}) {
+    const CommandResult r = run_skyrelay("--no-progress " + args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << ": " << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "r"));
   const CommandResult neither = run_skyrelay("--no-progress evaluate --out " + (dir / "e.json").string());
   EXPECT_EQ(neither.exit_code, 2) << neither.output;
   EXPECT_NE(neither.output.find("give exactly one of --run RUN and --baseline NAME"), std::string::npos) << neither.output;
