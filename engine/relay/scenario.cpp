@@ -352,6 +352,7 @@ std::filesystem::path find_scenario_file(const std::string& name_or_path) {
       if (fs::is_regular_file(c, ec)) return c;
     }
   }
+  if (fs::is_directory(name_or_path, ec)) throw InputError(name_or_path + ": is a directory, expected a scenario TOML file");
   std::string msg = "scenario '" + name_or_path + "' not found; tried:";
   for (std::size_t i = 0; i < tried.size() && i < 6; ++i) msg.append(" ").append(tried[i].string());
   throw InputError(msg);

@@ -223,16 +223,28 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
   if (trans.empty()) throw InputError(c.data + ": no transition has a next observation (episodes of one step?)");
 
   std::error_code ec;
-  // A fresh run folder that an error leaves before the first CQL step is removed again, so
-  // that a bad input leaves nothing behind (ERRORS.md, "Training").
+  // What a fresh run makes before its first CQL step is removed again if an error stops it
+  // there, so that a bad input leaves nothing behind (ERRORS.md, "Training"): the folder if
+  // the run created it, else the run's files that were not there before.
   struct FolderGuard {
-    fs::path dir;
+    bool armed = false;
+    fs::path dir;                 ///< the folder the run created, or empty
+    std::vector<fs::path> files;  ///< in a folder that was there: the files the run may create
     ~FolderGuard() {
+      if (!armed) return;
       std::error_code ignored;
       if (!dir.empty()) fs::remove_all(dir, ignored);
+      for (const fs::path& f : files) fs::remove(f, ignored);
     }
   } guard;
-  if (!o.resume && !fs::exists(dir)) guard.dir = dir;
+  if (!o.resume) {
+    guard.armed = true;
+    if (!fs::exists(dir))
+      guard.dir = dir;
+    else
+      for (const fs::path& f : {config_path, encoder_path, encoded_path, cql_path, csv_path})
+        if (!fs::exists(f)) guard.files.push_back(f);
+  }
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir.string() + ": cannot create the run folder (" + ec.message() + ")");
   {
@@ -321,7 +333,7 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
          (dropped > 1 ? "s" : "") + " of the log");
   std::ofstream csv(csv_path, std::ios::app);
   sum.start_step = step;
-  guard.dir.clear();  // from here on the folder is a run: stopped, it resumes
+  guard.armed = false;  // from here on the folder is a run: stopped, it resumes
 
   auto checkpoint = [&] {
     Checkpoint k("cql", kCqlFormatVersion);

@@ -209,6 +209,7 @@ const BadInput kCases[] = {
   {"BatchSitesUnknownColumn", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_column.csv --out {dir}/batch", 2, "sites_column\\.csv:1: column 5 'height': unknown column", {"batch"}},
   {"ErrorEchoesControlCharactersEscaped", "coverage --terrain \"{dir}/two$(printf 'a\\n\\033')lines.tif\" --tx 568000,692000 --out {dir}/cov.tif", 2, "twoa\\\\x0a\\\\x1blines\\.tif: file not found$", {"cov.tif"}},
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: file not found", {"batch"}},
+  {"ScenarioIsAFolder", "scenario users --scenario {dir}/a_folder --out {dir}/u.csv", 2, "a_folder: is a directory, expected a scenario TOML file", {"u.csv"}},
   {"BatchSitesIsAFolder", "coverage batch --terrain {dir}/flat.tif --sites {dir}/a_folder --out {dir}/batch", 2, "a_folder: is a directory, expected a sites CSV file", {"batch"}},
   {"CoverageLossTableIsAFolder", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/a_folder --out {dir}/cov.tif", 2, "a_folder: is a directory, expected a land-cover loss table \\(CSV\\)", {"cov.tif"}},
   // ---- bench

@@ -338,6 +338,17 @@ TEST(TrainCli, BadInputFailsCleanly) {
     EXPECT_TRUE(std::regex_search(error, std::regex(c.pattern))) << c.name << ": " << error;
     EXPECT_FALSE(fs::exists(dir / "x")) << c.name << ": a run folder was created";
   }
+  {  // A run that fails in a folder that was there already takes its own files back out of it.
+    fs::create_directories(dir / "mine");
+    std::ofstream(dir / "mine" / "notes.txt") << "the user's\n";
+    const CommandResult r = run_skyrelay("--no-progress train --data " + (dir / "wide.h5").string() +
+                                         " --repr raw --encoder " + (dir / "raw.ckpt").string() + " --steps 5 --out " +
+                                         (dir / "mine").string());
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    std::vector<std::string> left;
+    for (const auto& e : fs::directory_iterator(dir / "mine")) left.push_back(e.path().filename().string());
+    EXPECT_EQ(left, std::vector<std::string>{"notes.txt"});
+  }
   EXPECT_TRUE(read_file_bytes(data) == data_bytes) << "the dataset was changed";
   EXPECT_TRUE(read_file_bytes(dir / "good" / "cql.ckpt") == ckpt_bytes) << "the run's checkpoint was changed";
 }
