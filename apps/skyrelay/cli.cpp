@@ -24,25 +24,6 @@ namespace skyrelay::cli {
 
 namespace {
 Progress* g_progress = nullptr;
-
-/// `text` with each control character (a newline, a NUL, a terminal escape's ESC) written
-/// as \xNN: an error echoes file names and cells, which must neither break its one line
-/// nor drive the terminal.
-std::string printable(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u != 0x7f) {
-      out += c;
-      continue;
-    }
-    char buf[8];
-    std::snprintf(buf, sizeof buf, "\\x%02x", u);
-    out += buf;
-  }
-  return out;
-}
 }  // namespace
 
 Progress* progress() { return g_progress; }
@@ -85,13 +66,13 @@ int run_program(CLI::App& app, int argc, char** argv) {
       a = a->get_subcommands().front();
       command += " " + a->get_name();
     }
-    spdlog::error("{}; `{} --help` lists the options", printable(e.what()), command);
+    spdlog::error("{}; `{} --help` lists the options", escape_control_characters(e.what()), command);
     return static_cast<int>(ExitCode::kUsage);
   } catch (const Error& e) {
-    spdlog::error("{}", printable(e.what()));
+    spdlog::error("{}", escape_control_characters(e.what()));
     return static_cast<int>(e.code());
   } catch (const std::exception& e) {
-    spdlog::error("{}", printable(e.what()));
+    spdlog::error("{}", escape_control_characters(e.what()));
     return static_cast<int>(ExitCode::kRunFailure);
   }
   return 0;

@@ -28,4 +28,11 @@ std::string read_input_file(const std::filesystem::path& path, const std::string
   return bytes;
 }
 
+std::string read_text_input_file(const std::filesystem::path& path, const std::string& what) {
+  std::string text = read_input_file(path, what);
+  if (text.find('\0') != std::string::npos)
+    throw InputError(path.string() + ": holds NUL bytes, so it is not a text file: expected " + what);
+  return text;
+}
+
 }  // namespace skyrelay

@@ -11,4 +11,9 @@ namespace skyrelay {
 /// directory, expected <what>", or "<path>: cannot read <what> (<reason>)".
 std::string read_input_file(const std::filesystem::path& path, const std::string& what);
 
+/// read_input_file for a text input (a CSV or TOML file): also throws InputError "<path>:
+/// holds NUL bytes, so it is not a text file: expected <what>" (a GeoTIFF given for a CSV,
+/// say), rather than echoing binary lines in a parse error.
+std::string read_text_input_file(const std::filesystem::path& path, const std::string& what);
+
 }  // namespace skyrelay

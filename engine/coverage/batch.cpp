@@ -76,7 +76,7 @@ std::string bad_name_reason(const std::string& name) {
 }  // namespace
 
 std::vector<CoverageSite> read_coverage_sites(const std::filesystem::path& csv, const TerrainStack& terrain) {
-  const std::string file_text = read_input_file(csv, "a sites CSV file");
+  const std::string file_text = read_text_input_file(csv, "a sites CSV file");
   std::istringstream in{std::string(without_utf8_bom(file_text))};
   const std::vector<std::string> known = {"name", "e_m", "n_m", "lon", "lat", "agl_m", "tx_power_dbm", "model"};
   std::map<std::string, std::size_t> col;  // column name -> index

@@ -113,7 +113,7 @@ LandcoverLossTable parse_landcover_loss_csv(std::string_view text, std::string_v
 }
 
 LandcoverLossTable load_landcover_loss_table(const std::filesystem::path& path) {
-  return parse_landcover_loss_csv(read_input_file(path, "a land-cover loss table (CSV)"), path.string());
+  return parse_landcover_loss_csv(read_text_input_file(path, "a land-cover loss table (CSV)"), path.string());
 }
 
 }  // namespace skyrelay

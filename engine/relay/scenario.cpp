@@ -105,7 +105,7 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& origin)
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {
-  Scenario s = parse_scenario(read_input_file(path, "a scenario TOML file"), path.string());
+  Scenario s = parse_scenario(read_text_input_file(path, "a scenario TOML file"), path.string());
   s.source_file = path;
   return s;
 }

@@ -27,7 +27,7 @@ std::string_view trim(std::string_view s) {
 }  // namespace
 
 LandClassTable load_land_class_table(const std::filesystem::path& csv) {
-  const std::string text = read_input_file(csv, "a land-cover class table (CSV)");
+  const std::string text = read_text_input_file(csv, "a land-cover class table (CSV)");
   std::istringstream in{std::string(without_utf8_bom(text))};
   LandClassTable table;
   table.source = csv;

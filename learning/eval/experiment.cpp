@@ -104,7 +104,7 @@ ExperimentProfile profile_named(const std::string& name) {
     p.eval_steps = 600;
   } else {
     if (!fs::exists(name)) throw InputError("--profile '" + name + "': expected quick, paper or a profile TOML file");
-    config::parse_toml(p, read_input_file(name, "a profile TOML file"), name);
+    config::parse_toml(p, read_text_input_file(name, "a profile TOML file"), name);
   }
   validate_profile(p);
   return p;

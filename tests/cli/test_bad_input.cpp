@@ -211,6 +211,8 @@ const BadInput kCases[] = {
   {"BatchSitesMissing", "coverage batch --terrain {dir}/flat.tif --sites {dir}/nope.csv --out {dir}/batch", 2, "nope\\.csv: file not found", {"batch"}},
   {"ScenarioIsAFolder", "scenario users --scenario {dir}/a_folder --out {dir}/u.csv", 2, "a_folder: is a directory, expected a scenario TOML file", {"u.csv"}},
   {"BatchSitesIsAFolder", "coverage batch --terrain {dir}/flat.tif --sites {dir}/a_folder --out {dir}/batch", 2, "a_folder: is a directory, expected a sites CSV file", {"batch"}},
+  {"CoverageLossTableIsBinary", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/flat.tif --out {dir}/cov.tif", 2, "flat\\.tif: holds NUL bytes, so it is not a text file: expected a land-cover loss table \\(CSV\\)$", {"cov.tif"}},
+  {"BatchSitesIsBinary", "coverage batch --terrain {dir}/flat.tif --sites {dir}/flat.tif --out {dir}/batch", 2, "flat\\.tif: holds NUL bytes, so it is not a text file: expected a sites CSV file$", {"batch"}},
   {"CoverageLossTableIsAFolder", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/a_folder --out {dir}/cov.tif", 2, "a_folder: is a directory, expected a land-cover loss table \\(CSV\\)", {"cov.tif"}},
   // ---- bench
   {"BenchNoSites", "bench --terrain {dir}/flat.tif --sites 0 --json {dir}/bench.json", 2, "--sites 0: expected at least 1 site", {"bench.json"}},

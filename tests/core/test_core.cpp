@@ -42,6 +42,14 @@ TEST(GridSpec, EdgesAndOutside) {
   EXPECT_DOUBLE_EQ(g.south_m(), 0.0);
 }
 
+TEST(Errors, KeepTheWholeMessageWithControlCharactersEscaped) {
+  using namespace std::string_literals;
+  const InputError e("a.csv:1: got 'II*\0\x08\nend'"s);
+  EXPECT_STREQ(e.what(), "a.csv:1: got 'II*\\x00\\x08\\x0aend'");  // not cut at the NUL, still one line
+  EXPECT_EQ(escape_control_characters(e.what()), e.what());           // escaping twice changes nothing
+  EXPECT_EQ(escape_control_characters("tab\there \x1b[31m\x7f"), "tab\\x09here \\x1b[31m\\x7f");
+}
+
 TEST(Units, CurvatureDrop) {
   EXPECT_DOUBLE_EQ(curvature_drop_m(0.0, kStandardK), 0.0);
   EXPECT_DOUBLE_EQ(curvature_drop_m(10'000.0, std::numeric_limits<double>::infinity()), 0.0);
