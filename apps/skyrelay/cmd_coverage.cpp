@@ -144,6 +144,7 @@ void run_batch(const BatchState& st) {
     require_distinct_outputs(outputs, {{"--terrain", st.link.terrain}, {"--sites", st.sites},
                                        {"--landcover-loss", st.link.landcover_loss}});
   }
+  validate_coverage_batch(sites, batch, terrain);  // before the scene is built
   const LosScene scene(terrain, los);
   if (mpi.rank() == 0)
     spdlog::info("coverage batch: {} sites, {} rank(s); scene built in {:.2f} s", sites.size(), mpi.size(),

@@ -212,17 +212,26 @@ std::string batch_site_key(const CoverageOptions& o, const LosScene& scene, cons
   return stamp.key();
 }
 
-std::vector<BatchSiteResult> run_coverage_batch(
-    const LosScene& scene, const std::vector<CoverageSite>& sites, const CoverageBatchOptions& options,
-    const std::filesystem::path& out_dir,
-    const std::function<void(const BatchSiteResult&, std::size_t, std::size_t)>& on_site, Progress* progress) {
+void validate_coverage_batch(const std::vector<CoverageSite>& sites, const CoverageBatchOptions& options,
+                             const TerrainStack& terrain) {
   if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count)
     throw InputError("coverage batch: shard " + std::to_string(options.shard_index) + " of " +
                      std::to_string(options.shard_count) + ": expected 0 <= shard < count");
   if (!std::isfinite(options.threshold_dbm))
     throw InputError("coverage batch: threshold " + exact(options.threshold_dbm) + " dBm: expected a finite number");
-  const TerrainStack& terrain = scene.terrain();
-  // Every site is checked before any work starts.
+  // The shared options, on their own: a transmitter at the mesh vertex nearest the grid's
+  // centre, 30 m above the receivers (so that it stands on none). The model's own limits
+  // (RMa-AV's heights and reach) are left to the sites, which may each name another model.
+  CoverageOptions shared = options.site_defaults;
+  shared.model.model = ObstructionModel::kKnifeEdge;
+  const GridSpec& g = terrain.grid;
+  shared.tx_itm = g.itm_from_cell(g.cols / 2, g.rows / 2);
+  shared.tx_agl_m = std::isfinite(shared.rx_agl_m) && shared.rx_agl_m >= 0 ? shared.rx_agl_m + 30.0 : 30.0;
+  try {
+    validate_coverage_options(shared, terrain);
+  } catch (const InputError& e) {
+    throw InputError(std::string("coverage batch: ") + e.what());
+  }
   for (const CoverageSite& s : sites) {
     try {
       validate_coverage_options(batch_site_options(s, options), terrain);
@@ -230,6 +239,14 @@ std::vector<BatchSiteResult> run_coverage_batch(
       throw InputError("site '" + s.name + "' (line " + std::to_string(s.line) + "): " + e.what());
     }
   }
+}
+
+std::vector<BatchSiteResult> run_coverage_batch(
+    const LosScene& scene, const std::vector<CoverageSite>& sites, const CoverageBatchOptions& options,
+    const std::filesystem::path& out_dir,
+    const std::function<void(const BatchSiteResult&, std::size_t, std::size_t)>& on_site, Progress* progress) {
+  const TerrainStack& terrain = scene.terrain();
+  validate_coverage_batch(sites, options, terrain);  // every site, before any work starts
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec && !std::filesystem::is_directory(out_dir))

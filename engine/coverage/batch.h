@@ -77,6 +77,13 @@ CoverageOptions batch_site_options(const CoverageSite& site, const CoverageBatch
 std::string batch_site_key(const CoverageOptions& site_options, const LosScene& scene,
                            const std::string& terrain_hash);
 
+/// Checks a batch before any work: the shard, the threshold, the options the sites share
+/// (radius, receiver height, frequency, model...; "coverage batch: <why>"), then every
+/// site's own ("site '<name>' (line <n>): <why>"). Throws InputError. run_coverage_batch
+/// calls it; a caller may call it before it builds the scene.
+void validate_coverage_batch(const std::vector<CoverageSite>& sites, const CoverageBatchOptions& options,
+                             const TerrainStack& terrain);
+
 /// Runs this shard's sites of `sites` on `scene`, in CSV order, into `out_dir` (created
 /// if missing): <name>.tif per site, written atomically by write_coverage_geotiff with
 /// SKYRELAY_BATCH_KEY and SKYRELAY_SITE in its metadata. A site whose file exists with

@@ -82,6 +82,7 @@ void build_inputs(const fs::path& dir) {
   write_text(dir / "sites_outside.csv", "name,e_m,n_m,agl_m\na,100,100,30\n");
   write_text(dir / "sites_edge.csv", "name,e_m,n_m,agl_m\na,568000,692000,30\nb,575900,692000,30\n");
   write_text(dir / "sites_dup.csv", "name,e_m,n_m,agl_m\na,568000,692000,30\na,566000,690000,30\n");
+  write_text(dir / "sites_ok.csv", "name,e_m,n_m,agl_m\na,568000,692000,30\n");
   write_text(dir / "sites_column.csv", "name,e_m,n_m,agl_m,height\na,568000,692000,30,5\n");
 }
 
@@ -212,6 +213,7 @@ const BadInput kCases[] = {
   {"ScenarioIsAFolder", "scenario users --scenario {dir}/a_folder --out {dir}/u.csv", 2, "a_folder: is a directory, expected a scenario TOML file", {"u.csv"}},
   {"BatchSitesIsAFolder", "coverage batch --terrain {dir}/flat.tif --sites {dir}/a_folder --out {dir}/batch", 2, "a_folder: is a directory, expected a sites CSV file", {"batch"}},
   {"CoverageLossTableIsBinary", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/flat.tif --out {dir}/cov.tif", 2, "flat\\.tif: holds NUL bytes, so it is not a text file: expected a land-cover loss table \\(CSV\\)$", {"cov.tif"}},
+  {"BatchSharedOptionBad", "coverage batch --terrain {dir}/flat.tif --sites {dir}/sites_ok.csv --rx-agl -1 --out {dir}/batch", 2, "^[^']*coverage batch: receiver height -1 m AGL: expected a finite height in 0\\.\\.10000 m", {"batch"}},
   {"BatchSitesIsBinary", "coverage batch --terrain {dir}/flat.tif --sites {dir}/flat.tif --out {dir}/batch", 2, "flat\\.tif: holds NUL bytes, so it is not a text file: expected a sites CSV file$", {"batch"}},
   {"CoverageLossTableIsAFolder", "coverage --terrain {dir}/flat.tif --tx 568000,692000 --landcover-loss {dir}/a_folder --out {dir}/cov.tif", 2, "a_folder: is a directory, expected a land-cover loss table \\(CSV\\)", {"cov.tif"}},
   // ---- bench
