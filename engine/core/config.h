@@ -207,7 +207,11 @@ inline std::string number_text(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   if (std::isnan(v)) return "nan";
   char buf[64];
-  auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  // Whole numbers below 10^15 in plain digits (500000.0, not 5e+05), as people write
+  // eastings; the rest in the shortest form that reads back exactly.
+  const bool whole = v == std::floor(v) && std::abs(v) < 1e15;
+  auto [p, ec] = whole ? std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed)
+                       : std::to_chars(buf, buf + sizeof buf, v);
   std::string s(buf, p);
   if (s.find_first_of(".eE") == std::string::npos) s += ".0";
   return s;

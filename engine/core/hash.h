@@ -13,6 +13,14 @@ std::string sha256_file_hex(const std::filesystem::path& path);
 std::string sha256_hex(const void* data, std::size_t bytes);
 inline std::string sha256_hex(std::string_view text) { return sha256_hex(text.data(), text.size()); }
 
+/// How many leading characters of two hex keys an error shows so that they differ there:
+/// 12, or 4 more at a time up to their length while the shown parts are equal.
+inline std::size_t distinguishing_prefix(std::string_view a, std::string_view b) {
+  std::size_t shown = 12;
+  while (shown < a.size() && a.substr(0, shown) == b.substr(0, shown)) shown += 4;
+  return shown;
+}
+
 /// Incremental SHA-256, for hashing several buffers into one key.
 class Sha256 {
  public:

@@ -468,10 +468,12 @@ CsfubCache CsfubCache::load(const std::filesystem::path& path, const RelayWorld&
     throw InputError(name + ": CS-FUB cache is truncated or padded (" + std::to_string(f.size()) +
                      " bytes, header says " + std::to_string(std::uint64_t{h.header_bytes} + h.payload_bytes) + ")");
   const std::string expect = key_for(world);
-  if (hex_of(h.key_hex) != expect)
+  if (const std::string have = hex_of(h.key_hex); have != expect) {
+    const std::size_t shown = distinguishing_prefix(have, expect);  // where the keys part
     throw InputError(name + ": CS-FUB cache was built for another scenario, terrain or skyrelay build (key " +
-                     hex_of(h.key_hex).substr(0, 12) + ", scenario '" + world.scenario().name + "' needs " +
-                     expect.substr(0, 12) + "); rerun 'skyrelay csfub precompute'");
+                     have.substr(0, shown) + ", scenario '" + world.scenario().name + "' needs " +
+                     expect.substr(0, shown) + "); rerun 'skyrelay csfub precompute'");
+  }
   c.grid_ = CandidateGrid::from_scenario(world.scenario(), world.region());
   c.words_ = (c.grid_.size() + 63) / 64;
   c.receivers_ = world.region().size();

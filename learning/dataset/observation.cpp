@@ -340,8 +340,7 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
   const std::string want = key_for(world, c), have(h.key_hex, 64);
   if (have != want) {
     // Enough digits to show where the keys part (the checksum covers the payload, not the key).
-    std::size_t shown = 12;
-    while (shown < 64 && have.compare(0, shown, want, 0, shown) == 0) shown += 4;
+    const std::size_t shown = distinguishing_prefix(have, want);
     throw InputError(name + ": observation cache was built for another scenario, terrain, observation config or skyrelay build (key " +
                      have.substr(0, shown) + ", scenario '" + world.scenario().name + "' needs " + want.substr(0, shown) +
                      "); delete it to rebuild it (`dataset` also takes another --obs-cache)");

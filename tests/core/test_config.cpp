@@ -116,6 +116,10 @@ TEST(Config, NumbersPrintExactlyAndAsFloats) {
   EXPECT_EQ(config::number_text(2.0), "2.0");
   EXPECT_EQ(config::number_text(0.1), "0.1");
   EXPECT_EQ(config::number_text(1e300), "1e+300");
+  EXPECT_EQ(config::number_text(500000.0), "500000.0");  // not 5e+05
+  EXPECT_EQ(config::number_text(-2e14), "-200000000000000.0");
+  EXPECT_EQ(config::number_text(1e15), "1e+15");
+  EXPECT_EQ(config::number_text(525600.5), "525600.5");
   EXPECT_EQ(config::number_text(INFINITY), "inf");
 }
 

@@ -50,6 +50,16 @@ TEST(Errors, KeepTheWholeMessageWithControlCharactersEscaped) {
   EXPECT_EQ(escape_control_characters("tab\there \x1b[31m\x7f"), "tab\\x09here \\x1b[31m\\x7f");
 }
 
+TEST(Errors, KeysAreShownUpToWhereTheyDiffer) {
+  const std::string a(64, 'a');
+  std::string b = a;
+  EXPECT_EQ(distinguishing_prefix(a, b), 64u);  // equal keys: shown whole
+  b[20] = 'b';
+  EXPECT_EQ(distinguishing_prefix(a, b), 24u);
+  b[3] = 'c';
+  EXPECT_EQ(distinguishing_prefix(a, b), 12u);
+}
+
 TEST(Units, CurvatureDrop) {
   EXPECT_DOUBLE_EQ(curvature_drop_m(0.0, kStandardK), 0.0);
   EXPECT_DOUBLE_EQ(curvature_drop_m(10'000.0, std::numeric_limits<double>::infinity()), 0.0);
