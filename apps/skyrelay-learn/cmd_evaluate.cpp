@@ -67,6 +67,8 @@ void run_evaluate(const EvaluateOptions& o) {
                    policy->trained_steps(), policy->planned_steps(), o.run);
   }
   const auto ew = eval::open_eval_world(data, {}, progress());
+  if (!ew->cache_rebuilt_because.empty())
+    spdlog::warn("evaluate: rebuilt the dataset's observation cache: {}", ew->cache_rebuilt_because);
   const auto seeds = eval::held_out_user_seeds(ew->setup, o.episodes, seed);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<eval::EvalEpisode> episodes;

@@ -98,6 +98,8 @@ void add_dataset(CLI::App& root) {
                  "observation {:.0f} us, policy {:.0f} us, step {:.0f} us, users {:.0f} us; write {:.0f} us (wall)",
                  r.cache_reused ? "loaded from" : "built into", r.obs_cache.string(), tm.cache_s, tm.bound_s * per,
                  tm.observation_s * per, tm.policy_s * per, tm.step_s * per, tm.users_s * per, tm.write_s * per);
+    if (!r.cache_rebuilt_because.empty())
+      spdlog::warn("dataset: rebuilt the observation cache {}: {}", r.obs_cache.string(), r.cache_rebuilt_because);
     if (r.restarted) spdlog::warn("dataset: the partial file of the interrupted run was unreadable; started over");
   });
 }

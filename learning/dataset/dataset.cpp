@@ -424,7 +424,9 @@ DatasetSummary generate_dataset(const RelayWorld& world, const DatasetConfig& c,
     throw InputError(out.string() + ": exists; pass --force to overwrite it (or --resume to finish an interrupted run)");
 
   auto t0 = Clock::now();
-  const ObservationCache cache = ObservationCache::load_or_compute(sum.obs_cache, world, c.observation, progress, &sum.cache_reused);
+  const ObservationCache cache =
+      ObservationCache::load_or_compute(sum.obs_cache, world, c.observation, progress, &sum.cache_reused,
+                                        options.obs_cache.empty() ? &sum.cache_rebuilt_because : nullptr);
   sum.timings.cache_s = since(t0);
   const ObservationBuilder builder(world, c.observation, cache);
   const std::size_t dim = builder.layout().dim;

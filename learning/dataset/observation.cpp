@@ -373,11 +373,18 @@ ObservationCache ObservationCache::load(const std::filesystem::path& path, const
 }
 
 ObservationCache ObservationCache::load_or_compute(const std::filesystem::path& path, const RelayWorld& world,
-                                                   const ObservationConfig& c, Progress* progress, bool* reused) {
+                                                   const ObservationConfig& c, Progress* progress, bool* reused,
+                                                   std::string* rebuilt_because) {
   std::error_code ec;
+  if (rebuilt_because) rebuilt_because->clear();
   if (std::filesystem::exists(path, ec)) {
     if (reused) *reused = true;
-    return load(path, world, c);
+    if (!rebuilt_because) return load(path, world, c);
+    try {
+      return load(path, world, c);
+    } catch (const InputError& e) {
+      *rebuilt_because = e.what();
+    }
   }
   if (reused) *reused = false;
   ObservationCache oc = compute(world, c, progress);

@@ -91,10 +91,13 @@ class ObservationCache {
   /// built for another scenario, terrain, observation config or skyrelay version.
   static ObservationCache load(const std::filesystem::path& path, const RelayWorld& world, const ObservationConfig& c);
   /// Loads `path` when it exists (errors as load), else computes it and writes it there
-  /// atomically. `reused` (optional) tells which happened.
+  /// atomically. `reused` (optional) tells which happened. With `rebuilt_because` (a cache
+  /// at a default path, which skyrelay manages: no user named it), a file that load refuses,
+  /// such as one of an earlier build, is computed and written again instead, and
+  /// *rebuilt_because gets load's reason (else it is cleared).
   static ObservationCache load_or_compute(const std::filesystem::path& path, const RelayWorld& world,
                                           const ObservationConfig& c, Progress* progress = nullptr,
-                                          bool* reused = nullptr);
+                                          bool* reused = nullptr, std::string* rebuilt_because = nullptr);
   /// Writes the cache atomically (temp file + rename).
   void save(const std::filesystem::path& path) const;
   /// Hex SHA-256 of the format version, software_id(), the scenario's CS-FUB cache key text,

@@ -24,7 +24,8 @@ std::unique_ptr<EvalWorld> open_eval_world(const fs::path& dataset_path, const f
   w->exact = std::make_unique<ExactCsfub>(*w->world);
   const fs::path cache_path = eval_obs_cache_path(dataset_path, w->setup, obs_cache);
   w->cache = std::make_unique<dataset::ObservationCache>(
-      dataset::ObservationCache::load_or_compute(cache_path, *w->world, w->setup.config.observation, progress));
+      dataset::ObservationCache::load_or_compute(cache_path, *w->world, w->setup.config.observation, progress, nullptr,
+                                                 obs_cache.empty() ? &w->cache_rebuilt_because : nullptr));
   w->builder = std::make_unique<dataset::ObservationBuilder>(*w->world, w->setup.config.observation, *w->cache);
   return w;
 }

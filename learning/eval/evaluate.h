@@ -29,6 +29,7 @@ struct EvalWorld {
   std::unique_ptr<ExactCsfub> exact;
   std::unique_ptr<dataset::ObservationCache> cache;
   std::unique_ptr<dataset::ObservationBuilder> builder;
+  std::string cache_rebuilt_because;  ///< why the default-path observation cache was built again, or empty
 };
 
 /// The observation cache open_eval_world uses: `obs_cache`, or by default the dataset's,
@@ -38,8 +39,10 @@ std::filesystem::path eval_obs_cache_path(const std::filesystem::path& dataset_p
 
 /// Opens the world of the dataset at `dataset_path` (read_dataset_setup, then the
 /// scenario's terrain). The observation cache is loaded from `obs_cache` (default: the
-/// dataset's, "<scenario name>.obscache" beside it), or computed and written there.
-/// InputError for a bad dataset, terrain or cache.
+/// dataset's, "<scenario name>.obscache" beside it), or computed and written there; a
+/// default one that cannot be used (one of another build, say) is computed again, and
+/// cache_rebuilt_because says why. InputError for a bad dataset or terrain, or a bad cache
+/// at a named `obs_cache`.
 std::unique_ptr<EvalWorld> open_eval_world(const std::filesystem::path& dataset_path,
                                            const std::filesystem::path& obs_cache = {}, Progress* progress = nullptr);
 

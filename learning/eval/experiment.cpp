@@ -317,6 +317,8 @@ ExperimentSummary run_experiment(const ExperimentProfile& p, const ExperimentOpt
   if (!todo.empty()) {
     const fs::path data = fs::absolute(dataset_path(o.out));
     const auto ew = open_eval_world(data, {}, nullptr);
+    if (notify && !ew->cache_rebuilt_because.empty())
+      notify("experiment: rebuilt the observation cache: " + ew->cache_rebuilt_because);
     for (std::size_t n = 0; n < todo.size(); ++n) {
       const ExperimentJob& j = todo[n];
       const fs::path dir = job_dir(o.out, j);
@@ -461,6 +463,8 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
   // Figure 1: the CS-FUB map of the first held-out episode of seed 1 (exact bound).
   {
     const auto ew = open_eval_world(fs::absolute(dataset_path(out)), {}, nullptr);
+    if (notify && !ew->cache_rebuilt_because.empty())
+      notify("experiment: rebuilt the observation cache: " + ew->cache_rebuilt_because);
     const auto seeds = held_out_user_seeds(ew->setup, 1, 1);
     const UserTrajectories users =
         generate_user_trajectories(ew->world->scenario(), ew->world->terrain(), seeds[0], p.eval_steps);

@@ -152,6 +152,26 @@ TEST_F(DatasetCli, BadInputFailsCleanly) {
   EXPECT_NE(ok.output.find("\"dim\": 1296"), std::string::npos);
 }
 
+TEST_F(DatasetCli, ADefaultObservationCacheThatCannotBeUsedIsRebuilt) {
+  // No --obs-cache: the cache beside the dataset is skyrelay's to manage, so one it cannot
+  // use (of an earlier build, or damaged) is built again with a warning; a named one is
+  // refused (DatasetObsCacheForeign).
+  TempDir dir;
+  std::ofstream(dir / "synth.obscache") << "an observation cache of some earlier build";
+  const std::string cmd = "--no-progress dataset --scenario " + scenario() +
+                          " --transitions 20 --episode-steps 10 --window-cells 8 --out " + (dir / "d.h5").string();
+  const CommandResult r = run_skyrelay(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("[warning] dataset: rebuilt the observation cache " + (dir / "synth.obscache").string() +
+                          ": "),
+            std::string::npos)
+      << r.output;
+  const CommandResult again = run_skyrelay(cmd + " --force");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(again.output.find("rebuilt the observation cache"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("observation cache loaded from"), std::string::npos) << again.output;
+}
+
 TEST_F(DatasetCli, DiskFullFailsCleanly) {
   TempDir dir;
   ASSERT_EQ(run_to_completion(args(dir.path(), "2", 50)), 0);  // the cache, built without a limit
