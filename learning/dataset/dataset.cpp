@@ -422,6 +422,9 @@ DatasetSummary generate_dataset(const RelayWorld& world, const DatasetConfig& c,
   const bool out_exists = fs::exists(out, ec);
   if (out_exists && !options.force && !options.resume)
     throw InputError(out.string() + ": exists; pass --force to overwrite it (or --resume to finish an interrupted run)");
+  if (!out_exists && !options.force && !options.resume && fs::exists(partial, ec))
+    throw InputError(partial.string() + ": an interrupted run's episodes are there; pass --resume to finish it, or "
+                     "--force to start over");
 
   auto t0 = Clock::now();
   const ObservationCache cache =

@@ -328,6 +328,8 @@ TrainSummary train(const TrainConfig& c, const TrainRunOptions& o, Progress* pro
     parse_accumulator(resume_ckpt->meta("log_accumulator"), acc, acc_n, cql_path.string());
     note("resuming at step " + std::to_string(step));
   }
+  if (o.resume && !resume_ckpt)
+    note(dir.string() + " holds no checkpoint yet (the run stopped before its first): training starts at step 0");
   if (const int dropped = truncate_csv(csv_path, step); dropped > 0)
     note(csv_path.string() + ": dropped " + std::to_string(dropped) + " malformed or out-of-order row" +
          (dropped > 1 ? "s" : "") + " of the log");
