@@ -76,7 +76,10 @@ void add_dataset(CLI::App& root) {
     o->run.out = o->out;
     o->run.obs_cache = o->obs_cache;
     require_distinct_outputs({{"--out", o->out}, {"--obs-cache", o->obs_cache}}, scenario_input_files(s));
-    probe_outputs({{"--out", o->out}});  // not --obs-cache: an existing cache is read, and its own errors say more
+    probe_outputs({{"--out", o->out}});
+    // --obs-cache only where it is to be built: an existing cache is read, and its own errors say more.
+    if (std::error_code ec; !o->obs_cache.empty() && !std::filesystem::exists(o->obs_cache, ec))
+      probe_outputs({{"--obs-cache", o->obs_cache}});
     if (fs::exists(o->run.out) && !o->run.force && !o->run.resume)
       throw InputError(o->out + ": exists; pass --force to overwrite it (or --resume to finish an interrupted run)");
     TerrainStack t = resolve_scenario_terrain(s, progress());

@@ -136,6 +136,7 @@ TEST_F(DatasetCli, BadInputFailsCleanly) {
       {"DatasetCentroidAltitudeOutsideUavRange", common + "--centroid-agl 1000 --out {dir}/d.h5", 2, "centroid altitude 1000\\.0 m: expected within the UAV's range 30\\.0\\.\\.300\\.0 m"},
       {"DatasetUnknownPolicy", common + "--policies random=0.5,greedy=0.5 --out {dir}/d.h5", 2, "unknown policy 'greedy'"},
       {"DatasetOutputExists", common + "--transitions 10 --out {dir}/exists.h5", 2, "exists\\.h5: exists; pass --force"},
+      {"DatasetObsCacheFolderMissing", "dataset --scenario {scenario} --episode-steps 50 --window-cells 8 --obs-cache {dir}/nodir/x.obscache --transitions 10 --out {dir}/d.h5", 2, "nodir/x\\.obscache: output directory .*nodir. does not exist"},
       {"DatasetPartialExists", common + "--transitions 10 --out {dir}/stopped.h5", 2, "stopped\\.h5\\.partial: an interrupted run's episodes are there; pass --resume to finish it, or --force to start over"},
       {"DatasetObsCacheForeign", "dataset --scenario {scenario} --episode-steps 50 --window-cells 8 --obs-cache {dir}/synth.obscache --transitions 10 --out {dir}/d.h5", 2, "synth\\.obscache: observation cache was built for another"},
       {"DatasetObsCacheIsADirectory", "dataset --scenario {scenario} --episode-steps 50 --window-cells 16 --obs-cache {dir}/cachedir --transitions 10 --out {dir}/d.h5", 2, "cachedir: is a directory, expected an observation cache file"},
