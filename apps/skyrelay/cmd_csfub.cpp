@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "core/atomic_file.h"
+#include "core/config.h"
 #include "mpi_world.h"
 #include "relay/csfub_output.h"
 #include "relay/episode.h"
@@ -176,9 +177,14 @@ void add_breakdown(CLI::App& parent) {
       const auto [e, n] = parse_pair(o->bs, "--bs");
       s.bs.e_m = e;
       s.bs.n_m = n;
+      s.overrides = "--bs " + o->bs;
     }
     cli::require_finite(o->start_radius_m, "--start-radius");
-    if (o->start_radius_m >= 0) s.users.start_radius_m = o->start_radius_m;
+    if (o->start_radius_m >= 0) {
+      s.users.start_radius_m = o->start_radius_m;
+      s.overrides += (s.overrides.empty() ? "--start-radius " : " --start-radius ") + config::number_text(o->start_radius_m);
+    }
+    validate_scenario(s);  // the overrides, named as such in its messages
     const auto world = open_relay_world(s, progress());
     const CsfubCache cache = CsfubCache::compute(*world, {}, progress());
     const CachedCsfub cached(*world, cache);

@@ -269,7 +269,7 @@ UserTrajectories generate_user_trajectories(const Scenario& s, const TerrainStac
   for (std::size_t i = 0; i < g.size(); ++i)
     if (graph.label(i) >= 0) land_cells.push_back(i);
   if (land_cells.empty())
-    throw InputError(s.source_file.string() + ": the region holds no land cell; users move over land only");
+    throw InputError(scenario_origin(s) + ": the region holds no land cell; users move over land only");
 
   UserTrajectories t;
   t.users = s.users.count;
@@ -303,7 +303,7 @@ UserTrajectories generate_user_trajectories(const Scenario& s, const TerrainStac
       start = s.users.start_itm[u];
       const auto c = g.cell_from_itm(start.e_m, start.n_m);
       if (!c || !graph.land(c->col, c->row))
-        throw InputError(s.source_file.string() + ": key 'users.start_itm': user " + std::to_string(u) +
+        throw InputError(scenario_origin(s) + ": key 'users.start_itm': user " + std::to_string(u) +
                          " starts on water or outside the region; users move over land only");
     } else if (s.users.start_radius_m > 0) {
       // Rejection sampling in the disc around the common centre, on land connected to it;

@@ -111,7 +111,8 @@ Scenario load_scenario(const std::filesystem::path& path) {
 }
 
 std::string scenario_origin(const Scenario& s) {
-  return s.source_file.empty() ? std::string("scenario '" + s.name + "'") : s.source_file.string();
+  const std::string file = s.source_file.empty() ? std::string("scenario '" + s.name + "'") : s.source_file.string();
+  return s.overrides.empty() ? file : file + " with " + s.overrides;
 }
 
 void validate_steps_option(int steps) {

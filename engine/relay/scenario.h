@@ -176,6 +176,9 @@ struct Scenario {
   TerrainConfig terrain;
   /// File it was read from (empty for the built-in defaults); not serialised.
   std::filesystem::path source_file;
+  /// Command-line options that changed it after it was read ("--bs 0,0"), which messages
+  /// name beside the file; not serialised.
+  std::string overrides;
 };
 
 /// Reads a scenario TOML file over the defaults. Throws InputError naming the file and

@@ -240,6 +240,7 @@ const BadInput kCases[] = {
   {"CsfubCacheForeignScenario", "csfub run --scenario {dir}/other.toml --cache {dir}/ok.csfub --steps 5 --out {dir}/run.csv", 2, "ok\\.csfub.*(scenario|match)", {"run.csv"}, true},
   {"CsfubRunFigureStepBeyond", "csfub run --scenario {dir}/ok.toml --steps 5 --png {dir}/run.png --png-step 7 --out {dir}/run.csv --geojson {dir}/run.geojson", 2, "CS-FUB figure: step 7 is outside the episode's 5 steps", {"run.csv", "run.png", "run.geojson"}},
   {"CsfubRunFigureStepNegative", "csfub run --scenario {dir}/ok.toml --steps 5 --png {dir}/run.png --png-step -5 --out {dir}/run.csv", 2, "CS-FUB figure: step -5 is outside the episode's 5 steps \\(0\\.\\.4, or -1\\)", {"run.png", "run.csv"}},
+  {"CsfubBreakdownOverrideOutOfRange", "csfub breakdown --scenario {dir}/ok.toml --start-radius 1e9", 2, "ok\\.toml with --start-radius 1000000000\\.0: key 'users\\.start_radius_m': expected 0\\.\\.", {}},
   {"CsfubTightnessStepsBeyondEpisode", "csfub tightness --scenario {dir}/ok.toml --steps 100000 --out {dir}/t.csv", 2, "--steps 100000 exceeds the scenario's T = ", {"t.csv"}},
   {"CsfubTightnessStepsZero", "csfub tightness --scenario {dir}/ok.toml --steps 0", 2, "--steps: expected 1\\.\\.1000000 \\(or -1 for the scenario's T\\), got 0", {}},
   {"CsfubRunFigureScale", "csfub run --scenario {dir}/ok.toml --steps 5 --png {dir}/run.png --png-scale 1 --out {dir}/run.csv", 2, "CS-FUB figure: 1 pixels per region cell: expected 2\\.\\.64", {"run.csv", "run.png"}},
