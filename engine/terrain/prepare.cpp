@@ -459,7 +459,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
   for (const auto& d : dems) s.source_names.push_back(d.input->path.filename().string());
 
   std::size_t no_dem = 0, ocean = 0, land_void = 0, first_void = 0, land = 0, land_uncovered = 0;
-  std::size_t bad_mask = 0, first_bad_mask = 0;
+  std::size_t bad_mask = 0, first_bad_mask = 0, mask_missing = 0;
   std::set<long> missing_codes;
   for (std::size_t i = 0; i < n; ++i) {
     float z = 0.0f;
@@ -471,6 +471,7 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
         break;
       }
     }
+    mask_missing += !std::isfinite(mask[i]);
     const long mask_code = std::isfinite(mask[i]) ? std::lround(mask[i]) : 1;  // no mask value: land
     if ((mask_code < 0 || mask_code > 2) && bad_mask++ == 0) first_bad_mask = i;
     const bool is_ocean = mask_code == 0, is_inland_water = mask_code == 2;
@@ -529,6 +530,13 @@ TerrainStack prepare_terrain(const TerrainPlan& plan, Progress* progress) {
                      fmt_num(grid.south_m()) + "-" + fmt_num(grid.north_m) + " (EPSG:" + std::to_string(o.epsg) +
                      ") lies outside all DEM data (" + dem_names + ")");
   }
+  if (mask_missing == n)
+    throw InputError(mask_input->path.string() + ": no land-mask value on any of the extent's " + std::to_string(n) +
+                     " cells (its data lie outside the extent, or are all nodata); every cell would count as land");
+  if (mask_missing > 0)  // cells the mask leaves out are land; many of them is worth a warning
+    spdlog::log(mask_missing > n / 20 ? spdlog::level::warn : spdlog::level::info,
+                "terrain: {} of {} cells have no land-mask value in {}; they are taken as land", mask_missing, n,
+                mask_input->path.string());
   if (land_void > 0) {
     // A DEM's nodata void (or the edge of its data) on land: 0 m there would be a pit.
     throw InputError(dem_names + ": " + std::to_string(land_void) + " cells that the land mask does not mark as ocean " +

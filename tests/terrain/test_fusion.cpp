@@ -229,6 +229,19 @@ TEST(TerrainFusion, LandMaskOrLandCoverThatCannotBeRightIsABadInput) {
     EXPECT_NE(m.find("mask.tif: 8 cells hold a value other than 0 (ocean), 1 (land) or 2 (inland water), the first at E "),
               std::string::npos) << m;
   }
+  {  // a land mask with no value anywhere on the extent (all nodata, or its data elsewhere):
+     // it used to make every cell land, the sea too
+    TinyWorld w;
+    RasterSpec spec;
+    spec.type = GDT_Byte;
+    spec.nodata = 255;
+    write_raster(w.dir / "void_mask.tif", spec, [](int, int) { return 255.0; });
+    w.options.landmask = w.dir / "void_mask.tif";
+    const std::string m = message(w);
+    EXPECT_NE(m.find("void_mask.tif: no land-mask value on any of the extent's "), std::string::npos) << m;
+    EXPECT_NE(m.find("cells (its data lie outside the extent, or are all nodata); every cell would count as land"),
+              std::string::npos) << m;
+  }
   {  // land cover with no value on the extent's land (all nodata, or its data elsewhere)
     TinyWorld w;
     w.set_landcover([](int, int) { return 0.0; }, "empty_lc.tif");
