@@ -50,9 +50,9 @@ void run_train(TrainCommandOptions& o, CLI::App& cmd) {
   const rl::TrainSummary s = rl::train(c, run, progress(), [](const std::string& m) { spdlog::info("{}", m); });
   if (s.encoder_fitted) {
     const auto& f = s.fit;
-    spdlog::info("{} fitted in {:.1f} s: reconstruction MSE {:.4g} -> {:.4g}{}", c.encoder.repr, f.seconds,
-                 f.initial_reconstruction, f.reconstruction.empty() ? 0.0 : f.reconstruction.back(),
-                 f.kl.empty() ? std::string() : fmt::format(", KL {:.4g}", f.kl.back()));
+    spdlog::info("{} fitted in {:.1f} s: reconstruction MSE {:.4g} -> {:.4g} (the same rows, from the latent mean){}",
+                 c.encoder.repr, f.seconds, f.initial_reconstruction, f.final_reconstruction,
+                 f.kl.empty() ? std::string() : fmt::format(", KL {:.4g} in the last epoch", f.kl.back()));
   }
   spdlog::info("cql: steps {} -> {} in {:.1f} s ({:.0f} steps/s, state dim {}); last interval: loss {:.4g}, td {:.4g}, "
                "cql gap {:.4g}, mean Q {:.4g}",

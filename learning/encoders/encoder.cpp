@@ -301,6 +301,7 @@ class PcaEncoder final : public Encoder {
     const double total = x.squaredNorm();
     rep.initial_reconstruction = total / static_cast<double>(x.size());
     rep.reconstruction.push_back(std::max(0.0, total - s.squaredNorm()) / static_cast<double>(x.size()));
+    rep.final_reconstruction = rep.reconstruction.back();
     progress_advance(progress, 1);
     progress_end(progress);
     return rep;

@@ -99,6 +99,9 @@ std::vector<int> parse_hidden_units(const std::string& text);
 /// What fitting measured, per epoch (ae, vae) or once (raw, pca).
 struct FitReport {
   double initial_reconstruction = 0;          ///< mean squared error per element before training (ae, vae, pca: of the mean)
+  /// The same after training, from the latent mean, on the rows initial_reconstruction used
+  /// (ae, vae: a seeded sample of up to 2048 fitting rows; pca: every sampled row; raw: 0).
+  double final_reconstruction = 0;
   std::vector<double> reconstruction;         ///< mean squared error per element, per epoch (pca: one value)
   std::vector<double> kl;                     ///< vae: mean KL per row, per epoch
   std::vector<double> loss;                   ///< the training loss per epoch (ae, vae)

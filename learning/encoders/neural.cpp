@@ -85,11 +85,18 @@ class NeuralEncoder final : public Encoder {
     torch::optim::Adam opt(net_->parameters(), torch::optim::AdamOptions(c.learning_rate));
     std::vector<float> buf(bs * input_dim());
     FitReport rep;
-    {  // reconstruction before training, on up to 2048 fitting rows
-      const std::size_t m = std::min<std::size_t>(n, 2048);
-      std::vector<float> probe(m * input_dim());
-      obs.gather(rows.data(), m, probe.data());
-      rep.initial_reconstruction = reconstruction_mse(probe.data(), m);
+    // Reconstruction before and after training, from the latent mean, on one seeded sample
+    // of up to 2048 fitting rows (the first rows would be the first few episodes only).
+    std::vector<float> probe;
+    std::size_t probe_rows = 0;
+    {
+      std::vector<std::size_t> pick = rows;
+      Rng pick_rng(static_cast<std::uint64_t>(seed()) * 0x9e3779b97f4a7c15ULL + 11);
+      probe_rows = std::min<std::size_t>(n, 2048);
+      for (std::size_t i = 0; i < probe_rows; ++i) std::swap(pick[i], pick[i + pick_rng.below(n - i)]);
+      probe.resize(probe_rows * input_dim());
+      obs.gather(pick.data(), probe_rows, probe.data());
+      rep.initial_reconstruction = reconstruction_mse(probe.data(), probe_rows);
     }
     std::vector<std::size_t> order = rows;
     Rng rng(static_cast<std::uint64_t>(seed()) * 0x9e3779b97f4a7c15ULL + 5);
@@ -129,6 +136,7 @@ class NeuralEncoder final : public Encoder {
     }
     progress_end(progress);
     net_->eval();
+    rep.final_reconstruction = reconstruction_mse(probe.data(), probe_rows);
     if (!vae) standardise_latents(obs, rows);
     return rep;
   }

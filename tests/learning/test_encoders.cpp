@@ -180,6 +180,10 @@ TEST_F(RealData, AutoencoderLowersTheReconstructionError) {
               r.fit.reconstruction.front(), r.fit.reconstruction.back());
   EXPECT_LT(r.after, 0.5 * r.before);
   EXPECT_LT(r.fit.reconstruction.back(), r.fit.reconstruction.front());
+  // The fit's own before/after figures are the mean-latent error on one sample of rows (here
+  // all 1200), so the after figure is the trained encoder's on them.
+  EXPECT_NEAR(r.fit.initial_reconstruction, r.before, 1e-4 * r.before);
+  EXPECT_NEAR(r.fit.final_reconstruction, r.after, 1e-4 * r.after);
 }
 
 TEST_F(RealData, VaeLowersTheReconstructionErrorWithFiniteKlAndRoughlyStandardLatents) {
