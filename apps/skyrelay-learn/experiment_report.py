@@ -154,15 +154,17 @@ def claims(s, main_dz):
                 res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
             evid.append(metric + ": " + "; ".join(ev(m, metric, 2) for m in ["raw"] + latent_main))
         out.append(("(a) raw-state CQL has the lowest average and peak served", " / ".join(evid), combine(res)))
-    # (b) VAE best overall (CS-FUB-normalised return).
+    # (b) VAE best overall (CS-FUB-normalised return): against the other representations,
+    # raw and PCA/AE at the same d_z; the latent sizes are claim (e)'s question.
     vae = f"vae-{main_dz}"
     if have(vae):
-        others = [m for m in learned if m != vae]
+        others = [m for m in learned if m != vae and (s.repr[m] == "raw" or s.latent[m] == main_dz)]
         res = []
         for m in others:
             c = compare_less(s, m, vae, "normalised_return")
             res.append("yes" if c == "less" else ("no" if c == "greater" else "open"))
-        out.append(("(b) CQL+VAE is best overall (normalised return, vs every other learned run)",
+        out.append((f"(b) CQL+VAE is best overall (normalised return, vs raw and the other representations at "
+                    f"d_z = {main_dz})",
                     "; ".join(ev(m, "normalised_return") for m in [vae] + others), combine(res)))
     # (c) PCA competitive: not significantly below the best learned method.
     pca = f"pca-{main_dz}"

@@ -58,6 +58,22 @@ for what, raw, pca_ae, vae, claim, want in CASES:
         failures.append(f"{claim}, {what}: got '{got}', expected '{want}'")
 
 
+# (b) compares the VAE with raw and the other representations at d_z = 64 only: a larger VAE
+# that does better is claim (e)'s business, not a refutation of (b).
+rows = []
+for m, repr_, latent, ret in [("raw", "raw", 5136, 0.1), ("pca-64", "pca", 64, 0.2), ("ae-64", "ae", 64, 0.2),
+                              ("vae-64", "vae", 64, 0.5), ("vae-128", "vae", 128, 0.9)]:
+    for metric, mean, half in [("avg_served", 1.0, 0.5), ("peak_served", 1.0, 0.5), ("normalised_return", ret, 0.05),
+                               ("ttf_one_steps", 200, 50), ("ttf_one_reached", 0.7, 0.1)]:
+        rows.append({"method": m, "repr": repr_, "latent": str(latent), "metric": metric, "mean": str(mean),
+                     "ci95_lo": str(mean - half), "ci95_hi": str(mean + half), "n": "5"})
+sizes = er.Summary(rows)
+for claim, want in [("(b)", "confirmed"), ("(e)", "refuted")]:
+    got = verdict(sizes, claim)
+    if got != want:
+        failures.append(f"{claim}, a larger VAE does better: got '{got}', expected '{want}'")
+
+
 def timing(job, repr_, train_s, resumed):
     return {"job": job, "repr": repr_, "train_s": str(train_s), "encoder_fit_s": "1", "cql_steps_per_s": "100",
             "eval_s": "2", "resumed": "1" if resumed else "0"}
@@ -80,5 +96,5 @@ for what, ok in TIMING_CASES:
 
 for f in failures:
     print("FAIL", f)
-print(f"{len(failures)} failure(s) in {len(CASES) + len(TIMING_CASES)} cases")
+print(f"{len(failures)} failure(s) in {len(CASES) + len(TIMING_CASES) + 2} cases")
 sys.exit(1 if failures else 0)
