@@ -205,6 +205,31 @@ def claims(s, main_dz):
     return out
 
 
+def gap_table(episodes, methods, s):
+    """Markdown lines: per method, the share of all its evaluation steps (every episode of every
+    seed) with optimality gap g = N* - N_srv, from episodes.csv's gap_histogram column."""
+    counts = {}
+    for e in episodes:
+        if not e.get("gap_histogram"):
+            return []  # written by a version without the column
+        h = [int(v) for v in e["gap_histogram"].split(";")]
+        acc = counts.setdefault(e["method"], [0] * len(h))
+        for g, v in enumerate(h):
+            acc[g] += v
+    width = max((len(h) for h in counts.values()), default=0)
+    if width == 0:
+        return []
+    lines = ["\nOptimality gap N* - N_srv, share of all evaluation steps (every episode of every seed):\n",
+             "| method | " + " | ".join(f"gap {g}" for g in range(width)) + " |", "|---|" + "---|" * width]
+    for m in methods:
+        h = counts.get(m)
+        if not h:
+            continue
+        total = sum(h) or 1
+        lines.append(f"| {method_label(s, m)} | " + " | ".join(f"{100 * v / total:.1f} %" for v in h) + " |")
+    return lines
+
+
 def method_label(s, m):
     if s.repr[m] == "baseline":
         return m
@@ -469,6 +494,7 @@ def main():
         L.append(f"| {method_label(s, m)} | " + " | ".join(
             f"{100 * s.get(m, k)[0]:.1f} %" for k in ("csfub_full", "csfub_partial", "csfub_none", "served_all",
                                                       "served_some", "served_none")) + " |")
+    L += gap_table(episodes, methods, s)
     L.append("")
     # Claims.
     L.append("## The paper's claims\n")

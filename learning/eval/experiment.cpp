@@ -417,7 +417,7 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
   std::ostringstream results, episodes, timings;
   results << "method,repr,latent,seed,metric,value\n";
   episodes << "method,repr,latent,seed,episode,users_seed,avg_served,peak_served,avg_csfub,normalised_return,"
-              "ttf_one_achievable,ttf_one_steps,ttf_all_achievable,ttf_all_steps\n";
+              "ttf_one_achievable,ttf_one_steps,ttf_all_achievable,ttf_all_steps,gap_histogram\n";
   // A resumed job (1 in `resumed`) is timed from the resume on, CQL from resumed_from_step.
   timings << "job,method,repr,latent,seed,train_s,encoder_fit_s,cql_s,cql_steps_per_s,eval_s,resumed,"
              "resumed_from_step\n";
@@ -444,7 +444,11 @@ void collect_experiment(const fs::path& out, const ExperimentOptions& o, const N
                  << ',' << x.at("peak_served").get<int>() << ',' << val(x.at("avg_csfub")) << ','
                  << val(x.at("normalised_return")) << ',' << x.at("ttf_one").at("achievable").get<bool>() << ','
                  << x.at("ttf_one").at("steps").get<int>() << ',' << x.at("ttf_all").at("achievable").get<bool>() << ','
-                 << x.at("ttf_all").at("steps").get<int>() << '\n';
+                 << x.at("ttf_all").at("steps").get<int>() << ',';
+        // Steps with optimality gap g = N* - N_srv, for g = 0..U, ';'-separated.
+        const auto& hist = x.at("gap_histogram");
+        for (std::size_t g = 0; g < hist.size(); ++g) episodes << (g ? ";" : "") << hist[g].get<int>();
+        episodes << '\n';
       }
       const auto& r = e.at("run");
       const auto get = [&](const char* k) { return r.contains(k) ? num(r.at(k).get<double>()) : std::string("0"); };

@@ -275,6 +275,24 @@ TEST(ExperimentCli, ShardsMergeToTheUnshardedSummaryAndRunsResume) {
                         "fig2_coverage.png", "fig3_breakdown.png", "fig4_time_to_feasible.png", "fig5_latent_ablation.png"})
     EXPECT_TRUE(fs::exists(dir / "one" / f)) << f;
   EXPECT_NE(read_file_bytes(dir / "one" / "REPORT.md").find("| claim | measured evidence | verdict |"), std::string::npos);
+  EXPECT_NE(read_file_bytes(dir / "one" / "REPORT.md").find("| method | gap 0 | gap 1 | gap 2 | gap 3 |"),
+            std::string::npos);
+  {  // every episode's gap histogram counts its 40 steps over gaps 0..3 (U = 3)
+    std::istringstream in(read_file_bytes(dir / "one" / "episodes.csv"));
+    std::string line;
+    std::getline(in, line);
+    EXPECT_TRUE(line.ends_with(",gap_histogram")) << line;
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::istringstream h(line.substr(line.rfind(',') + 1));
+      int total = 0, bins = 0;
+      for (std::string v; std::getline(h, v, ';'); ++bins) total += std::stoi(v);
+      EXPECT_EQ(bins, 4) << line;
+      EXPECT_EQ(total, 40) << line;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 14 * 2);  // 14 jobs x 2 episodes
+  }
   // 2 seeds x (pca-4, 6 baselines) = 14 jobs.
   const std::string timings = read_file_bytes(dir / "one" / "timings.csv");
   EXPECT_EQ(std::count(timings.begin(), timings.end(), '\n'), 15) << timings;
