@@ -28,12 +28,13 @@ std::string num(double v) {
 }
 
 void write_band(GDALDataset& ds, int band, const std::vector<float>& data, const GridSpec& g,
-                const char* description, const std::filesystem::path& path) {
+                const char* description, const std::filesystem::path& path, const gdal::ErrorCollector& errors) {
   GDALRasterBand* b = ds.GetRasterBand(band);
   b->SetDescription(description);
   if (b->RasterIO(GF_Write, 0, 0, g.cols, g.rows, const_cast<float*>(data.data()), g.cols, g.rows,
-                  GDT_Float32, 0, 0) != CE_None)
-    throw RunError(path.string() + ": cannot write band " + std::to_string(band) + ": " + gdal::last_error_line());
+                  GDT_Float32, 0, 0) != CE_None) {
+    throw RunError(path.string() + ": cannot write band " + std::to_string(band) + ": " + errors.failure());
+  }
 }
 
 }  // namespace
@@ -50,13 +51,14 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
   if (!driver) throw RunError("GDAL has no GTiff driver");
 
   AtomicOutput out(path);
+  gdal::ErrorCollector errors;  // a write that fails (a full disk) says why first
   {
     const char* create_options[] = {"TILED=YES",      "BLOCKXSIZE=256",   "BLOCKYSIZE=256",
                                     "COMPRESS=DEFLATE", "PREDICTOR=3",    "BIGTIFF=IF_SAFER",
                                     nullptr};
     gdal::DatasetPtr ds(driver->Create(out.temp_path().c_str(), g.cols, g.rows, 2, GDT_Float32,
                                  const_cast<char**>(create_options)));
-    if (!ds) throw RunError(path.string() + ": cannot create GeoTIFF: " + gdal::last_error_line());
+    if (!ds) throw RunError(path.string() + ": cannot create GeoTIFF: " + errors.failure());
     double gt[6];
     g.geotransform(gt);
     ds->SetGeoTransform(gt);
@@ -66,12 +68,12 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     // both bands hold outside the radius, so GIS tools mask the same cells in each.
     constexpr float kNoData = std::numeric_limits<float>::quiet_NaN();
     ds->GetRasterBand(1)->SetNoDataValue(kNoData);
-    write_band(*ds, 1, raster.rssi_dbm, g, "rssi_dbm", path);
+    write_band(*ds, 1, raster.rssi_dbm, g, "rssi_dbm", path, errors);
     ds->GetRasterBand(1)->SetUnitType("dBm");
     std::vector<float> los(raster.los.size());
     std::transform(raster.los.begin(), raster.los.end(), los.begin(),
                    [](std::uint8_t v) { return v == 255 ? kNoData : static_cast<float>(v); });
-    write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, nodata outside radius)", path);
+    write_band(*ds, 2, los, g, "los (1 visible, 0 blocked, nodata outside radius)", path, errors);
 
     // Provenance first (the terrain's sources and attributions), then this product's keys.
     for (const auto& [key, value] : terrain.metadata)
@@ -114,7 +116,7 @@ void write_coverage_geotiff(const CoverageRaster& raster, const TerrainStack& te
     CPLErrorReset();
     GDALClose(GDALDataset::ToHandle(ds.release()));
     if (CPLGetLastErrorType() >= CE_Failure)
-      throw RunError(path.string() + ": cannot finish GeoTIFF: " + gdal::last_error_line());
+      throw RunError(path.string() + ": write failed (" + errors.failure() + ")");
   }
   out.commit();
 }

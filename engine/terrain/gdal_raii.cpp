@@ -35,26 +35,17 @@ bool reports_io_failure(const std::string& m) {
   return false;
 }
 
-class ErrorCollector {
- public:
-  ErrorCollector() { CPLPushErrorHandlerEx(&ErrorCollector::handle, this); }
-  ~ErrorCollector() { CPLPopErrorHandler(); }
-  ErrorCollector(const ErrorCollector&) = delete;
-  ErrorCollector& operator=(const ErrorCollector&) = delete;
-  /// The first message that reports an I/O failure (a short read), or "".
-  [[nodiscard]] const std::string& io_error() const { return io_error_; }
-
- private:
-  static void CPL_STDCALL handle(CPLErr cls, CPLErrorNum num, const char* msg) {
-    auto* self = static_cast<ErrorCollector*>(CPLGetErrorHandlerUserData());
-    if (!self || !msg || cls == CE_None || cls == CE_Debug) return;
-    const std::string m = one_line(msg);
-    if (self->io_error_.empty() && (num == CPLE_FileIO || reports_io_failure(m))) self->io_error_ = m;
-  }
-  std::string io_error_;
-};
-
 }  // namespace
+
+ErrorCollector::ErrorCollector() { CPLPushErrorHandlerEx(&ErrorCollector::handle, this); }
+ErrorCollector::~ErrorCollector() { CPLPopErrorHandler(); }
+
+void CPL_STDCALL ErrorCollector::handle(CPLErr cls, CPLErrorNum num, const char* msg) {
+  auto* self = static_cast<ErrorCollector*>(CPLGetErrorHandlerUserData());
+  if (!self || !msg || cls == CE_None || cls == CE_Debug) return;
+  const std::string m = one_line(msg);
+  if (self->io_error_.empty() && (num == CPLE_FileIO || reports_io_failure(m))) self->io_error_ = m;
+}
 
 bool looks_like_short_read(const std::string& gdal_message) {
   if (reports_io_failure(gdal_message)) return true;

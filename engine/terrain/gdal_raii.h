@@ -42,6 +42,26 @@ class StringList {
 /// The last GDAL error on one line (newlines replaced), or "unknown GDAL error".
 std::string last_error_line();
 
+/// While it lives, takes the warnings and errors GDAL raises on this thread (a handler on
+/// GDAL's thread-local stack, so they are not printed) and keeps the first that reports an
+/// I/O failure: a short read, or a write that failed (a full disk's "File too large"),
+/// which says more than the errors that follow it.
+class ErrorCollector {
+ public:
+  ErrorCollector();
+  ~ErrorCollector();
+  ErrorCollector(const ErrorCollector&) = delete;
+  ErrorCollector& operator=(const ErrorCollector&) = delete;
+  /// The first message that reports an I/O failure, or "".
+  [[nodiscard]] const std::string& io_error() const { return io_error_; }
+  /// Why an operation failed: io_error(), else last_error_line().
+  [[nodiscard]] std::string failure() const { return io_error_.empty() ? last_error_line() : io_error_; }
+
+ private:
+  static void CPL_STDCALL handle(CPLErr cls, CPLErrorNum num, const char* msg);
+  std::string io_error_;
+};
+
 /// Opens a raster read-only. Throws InputError "<file>: <why>" if the file is missing,
 /// not a readable raster, truncated or corrupt (GDAL hit a short read while opening it,
 /// or a GeoTIFF block lies past the end of the file), or (when require_georef) lacks a
