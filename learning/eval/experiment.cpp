@@ -164,6 +164,11 @@ namespace {
 /// `last_error_line`, the last non-empty line it wrote to standard error, which is echoed
 /// to ours only when it succeeds (a traceback would bury the one error line otherwise).
 int run_captured(const std::string& program, const std::vector<std::string>& args, std::string& last_error_line) {
+  // argv is built before fork: the child of a threaded process may only make
+  // async-signal-safe calls (no allocation) until it execs.
+  std::vector<char*> argv{const_cast<char*>(program.c_str())};
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
   int fds[2];
   if (pipe(fds) != 0) throw RunError("experiment: cannot start " + program + " (pipe failed)");
   const pid_t pid = fork();
@@ -176,9 +181,6 @@ int run_captured(const std::string& program, const std::vector<std::string>& arg
     close(fds[0]);
     dup2(fds[1], STDERR_FILENO);
     close(fds[1]);
-    std::vector<char*> argv{const_cast<char*>(program.c_str())};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
     execvp(program.c_str(), argv.data());
     _exit(127);
   }
