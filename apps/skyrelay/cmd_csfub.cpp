@@ -115,8 +115,10 @@ void add_run(CLI::App& parent) {
   cmd->add_option("--scenario", o->scenario, "Scenario TOML file, or a built-in name");
   cmd->add_option("--seed", o->seed, "User trajectory seed")->check(trajectory_seed());
   cmd->add_option("--steps", o->steps, "Steps to evaluate (-1: the scenario's uav.steps)");
-  cmd->add_flag("--exact", o->exact, "Exact mode: fresh rays to the users' exact positions and per-step candidates");
-  cmd->add_option("--cache", o->cache, "CS-FUB cache from 'csfub precompute' (default: compute it in memory)");
+  CLI::Option* exact =
+      cmd->add_flag("--exact", o->exact, "Exact mode: fresh rays to the users' exact positions and per-step candidates");
+  cmd->add_option("--cache", o->cache, "CS-FUB cache from 'csfub precompute' (default: compute it in memory)")
+      ->excludes(exact);  // a usage error, as other exclusive options
   cmd->add_option("--out", o->out, "CSV output, one row per step")->required();
   cmd->add_option("--png", o->png, "CS-FUB map figure (PNG)");
   cmd->add_option("--geojson", o->geojson, "GeoJSON output: base station, user tracks, p*(t)");
@@ -127,7 +129,6 @@ void add_run(CLI::App& parent) {
   cmd->callback([o] {
     const Scenario s = load_scenario(find_scenario_file(o->scenario));
     validate_steps_option(o->steps);
-    if (o->exact && !o->cache.empty()) throw InputError("--exact and --cache exclude each other");
     std::vector<FileFlag> inputs = scenario_input_files(s);
     inputs.emplace_back("--cache", o->cache);
     require_usable_outputs({{"--out", o->out}, {"--png", o->png}, {"--geojson", o->geojson}}, inputs);

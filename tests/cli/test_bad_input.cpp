@@ -141,6 +141,7 @@ const BadInput kCases[] = {
   {"UsageThreadsTooMany", "--threads 100000 coverage --terrain {dir}/flat.tif --tx 568000,692000 --out {dir}/cov.tif", 1, "--threads: expected 0 \\(one per core\\) to 1024 threads, got '100000'", {"cov.tif"}},
   {"UsageUnknownCommand", "--threads 1 bogus --out {dir}/x.tif", 1, "unknown command 'bogus'; `skyrelay --help` lists the commands", {"x.tif"}},
   {"UsageUnknownFlag", "terrain info {dir}/flat.tif --no-such-flag", 1, "The following argument was not expected: --no-such-flag; `skyrelay terrain info --help` lists the options$", {}},
+  {"UsageExclusiveOptions", "csfub run --scenario {dir}/ok.toml --exact --cache {dir}/c.csfub --out {dir}/r.csv", 1, "--exact excludes --cache; `skyrelay csfub run --help` lists the options$", {"r.csv"}},
   {"UsageMissingRequired", "coverage --terrain {dir}/flat.tif --tx 568000,692000", 1, "--out is required; `skyrelay coverage --help` lists the options$", {}},
   // ---- terrain prepare / info
   {"TerrainMissingDem", "terrain prepare --dem {dir}/nope.tif --landcover {dir}/flat.tif --landmask {dir}/flat.tif --out {dir}/out.tif", 2, "nope\\.tif", {"out.tif", "out.png", "out.json"}},
