@@ -61,7 +61,7 @@ void add_dataset(CLI::App& root) {
   cmd->add_option("--backhaul-step", o->config.observation.backhaul_level_step_m,
                   "Altitude spacing of the cached backhaul rasters, m");
   cmd->add_option("--deflate", o->config.deflate_level, "Deflate level of every array (1-9)");
-  cmd->add_option("--out", o->out, "HDF5 output (written as <out>.partial, renamed on success)");
+  cmd->add_option("--out", o->out, "HDF5 output, required (written as <out>.partial, renamed on success)");
   cmd->add_option("--obs-cache", o->obs_cache, "Observation cache file (default: <scenario name>.obscache beside --out)");
   cmd->add_option("--batch-episodes", o->run.batch_episodes, "Episodes generated in parallel per batch");
   cmd->add_flag("--resume", o->run.resume, "Continue <out>.partial of an interrupted run from its last complete episode");
