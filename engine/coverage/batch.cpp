@@ -17,6 +17,7 @@
 #include "core/parse_text.h"
 #include "core/provenance.h"
 #include "core/version.h"
+#include "propagation/validation.h"
 #include "terrain/crs.h"
 
 namespace skyrelay {
@@ -220,13 +221,15 @@ void validate_coverage_batch(const std::vector<CoverageSite>& sites, const Cover
   if (!std::isfinite(options.threshold_dbm))
     throw InputError("coverage batch: threshold " + exact(options.threshold_dbm) + " dBm: expected a finite number");
   // The shared options, on their own: a transmitter at the mesh vertex nearest the grid's
-  // centre, 30 m above the receivers (so that it stands on none). The model's own limits
+  // centre, 30 m from the receivers' height (so that it stands on none). The model's own limits
   // (RMa-AV's heights and reach) are left to the sites, which may each name another model.
   CoverageOptions shared = options.site_defaults;
   shared.model.model = ObstructionModel::kKnifeEdge;
   const GridSpec& g = terrain.grid;
   shared.tx_itm = g.itm_from_cell(g.cols / 2, g.rows / 2);
-  shared.tx_agl_m = std::isfinite(shared.rx_agl_m) && shared.rx_agl_m >= 0 ? shared.rx_agl_m + 30.0 : 30.0;
+  const double rx_m = shared.rx_agl_m;
+  shared.tx_agl_m = 30.0;  // a bad receiver height is reported as such
+  if (rx_m >= 0 && rx_m <= kMaxTerminalHeightM) shared.tx_agl_m = rx_m + 30.0 <= kMaxTerminalHeightM ? rx_m + 30.0 : rx_m - 30.0;
   try {
     validate_coverage_options(shared, terrain);
   } catch (const InputError& e) {
