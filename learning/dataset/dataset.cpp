@@ -312,6 +312,10 @@ std::string policy_mix_text(const PolicyMix& mix) {
 
 std::uint64_t dataset_users_seed(std::uint64_t seed, long long k) { return episode_rng(seed, k).next(); }
 
+fs::path default_obs_cache_path(const fs::path& dataset_path, const std::string& scenario_name) {
+  return dataset_path.parent_path() / (scenario_name + ".obscache");
+}
+
 DatasetSetup read_dataset_setup(const fs::path& path) {
   h5::silence_errors();
   h5::File f = h5::File::open(path, false);
@@ -417,7 +421,7 @@ DatasetSummary generate_dataset(const RelayWorld& world, const DatasetConfig& c,
   const fs::path out = options.out;
   const fs::path partial = fs::path(out.string() + ".partial");
   DatasetSummary sum;
-  sum.obs_cache = options.obs_cache.empty() ? out.parent_path() / (s.name + ".obscache") : options.obs_cache;
+  sum.obs_cache = options.obs_cache.empty() ? default_obs_cache_path(out, s.name) : options.obs_cache;
   std::error_code ec;
   const bool out_exists = fs::exists(out, ec);
   if (out_exists && !options.force && !options.resume)

@@ -117,6 +117,10 @@ DatasetSummary generate_dataset(const RelayWorld& world, const DatasetConfig& c,
 /// its episodes out of the dataset.
 std::uint64_t dataset_users_seed(std::uint64_t seed, long long k);
 
+/// The observation cache a dataset at `dataset_path` of scenario `scenario_name` uses by
+/// default: "<scenario name>.obscache" beside it.
+std::filesystem::path default_obs_cache_path(const std::filesystem::path& dataset_path, const std::string& scenario_name);
+
 /// What a dataset file was made from: its scenario and dataset config, read back from
 /// its config_toml attribute, and its episode count.
 struct DatasetSetup {

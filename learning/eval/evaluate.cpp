@@ -14,7 +14,7 @@ namespace skyrelay::eval {
 namespace fs = std::filesystem;
 
 fs::path eval_obs_cache_path(const fs::path& dataset_path, const dataset::DatasetSetup& setup, const fs::path& obs_cache) {
-  return obs_cache.empty() ? dataset_path.parent_path() / (setup.scenario.name + ".obscache") : obs_cache;
+  return obs_cache.empty() ? dataset::default_obs_cache_path(dataset_path, setup.scenario.name) : obs_cache;
 }
 
 std::unique_ptr<EvalWorld> open_eval_world(const fs::path& dataset_path, const fs::path& obs_cache, Progress* progress) {
